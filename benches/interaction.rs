@@ -8,8 +8,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use railimpact::cache::Cache;
+use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{self, GreenSettings, MovingGreen};
-use railimpact::interaction::{simulate, Crossing1d, SimulationInput};
+use railimpact::interaction::{simulate, SimulationInput};
 use railimpact::study::StudyFile;
 use std::hint::black_box;
 use std::path::Path;
@@ -72,8 +73,9 @@ fn time_loop(c: &mut Criterion) {
 /// ≤ 30 % slower than the rigid one). The table (≈ 30 s) and the wheel's modes (≈ 4 s) are
 /// built once, outside the measurement.
 fn model_variants(c: &mut Criterion) {
-    use railimpact::interaction::crossing3d::table_settings;
-    use railimpact::interaction::{JobCrossing, RailForce};
+    use railimpact::interaction::RailForce;
+    use railimpact::pipeline::crossing::table_settings;
+    use railimpact::pipeline::JobCrossing;
     use railimpact::study::CrossingKind;
     let mut study = StudyFile::default();
     study.crossing.kind = CrossingKind::Generic;

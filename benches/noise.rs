@@ -10,8 +10,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use railimpact::cache::Cache;
+use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{self, GreenSettings, MovingGreen};
-use railimpact::interaction::{simulate, Crossing1d, SimulationInput};
+use railimpact::interaction::{simulate, SimulationInput};
 use railimpact::noise::{job_wheel, NoisePrep};
 use railimpact::study::{StudyFile, WheelModel};
 use railimpact::track::TrackModel;

@@ -6,7 +6,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use railimpact::cache::Cache;
-use railimpact::interaction::RigidWheel;
+use railimpact::wheel::RigidWheel;
 use railimpact::wheel::{self, FlexibleWheel, ModalSettings, WheelSection, DAMPING_RATIO};
 use std::hint::black_box;
 use std::time::Duration;

@@ -19,11 +19,13 @@ pub mod green;
 pub mod interaction;
 pub mod io;
 pub mod noise;
+pub mod pipeline;
 pub mod plot;
 pub mod spectral;
 pub mod store;
 pub mod study;
 pub mod track;
+pub mod trajectory;
 pub mod wheel;
 
 pub use error::{Error, Result};

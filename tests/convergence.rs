@@ -1,8 +1,9 @@
 //! Convergence of the time loop on the FE track in the Green's function duration
 //! (truncation tolerance and FFT period) and in the time step (docs/model.md §7).
 
+use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
-use railimpact::interaction::{simulate, Crossing1d, RunSummary, SimulationInput};
+use railimpact::interaction::{simulate, RunSummary, SimulationInput};
 use railimpact::study::{StudyFile, TrackConfig};
 use railimpact::track::TrackModel;
 use std::path::Path;

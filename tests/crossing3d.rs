@@ -3,17 +3,17 @@
 //! angle.
 
 use railimpact::geometry::builtin;
+use railimpact::geometry::crossing::Crossing1d;
 use railimpact::geometry::crossing::{
     gauge_point, load_section_folder, CrossingSurface, GenericCrossing, GenericCrossingParams,
     MeasuredCrossing, MeasuredCrossingParams, RailSections, Side, GAUGE_DEPTH_M, NOSE,
     RUNNING_LINE_Y_M, SECTION_SPACING_M, WING,
 };
-use railimpact::geometry::trajectory::{
-    crossing_1d, crossing_1d_window, dip_of, estimate_dip, kinks, rigid_touch, static_trajectory,
-    Kink, TrajectoryRow,
-};
+use railimpact::geometry::touch::{crossing_1d, crossing_1d_window, rigid_touch};
 use railimpact::geometry::{fit_circle, load_slices, Profile, ProfileKind};
-use railimpact::interaction::Crossing1d;
+use railimpact::trajectory::{
+    design_generic, dip_of, estimate_dip, kinks, static_trajectory, Kink, TrajectoryRow,
+};
 use railimpact::Error;
 mod common;
 use common::{data, hertz};
@@ -194,8 +194,8 @@ fn static_equilibrium_carries_the_static_load() {
 }
 
 /// The generic crossing designed for `dip` mrad for S1002 at R0, no lateral shift.
-fn designed(dip: f64) -> (GenericCrossing, railimpact::geometry::DipEstimate) {
-    GenericCrossing::designed(
+fn designed(dip: f64) -> (GenericCrossing, railimpact::trajectory::DipEstimate) {
+    design_generic(
         GenericCrossingParams::default(),
         &s1002(),
         R0,
@@ -293,7 +293,7 @@ fn full_height_nose_is_the_same_between_stations() {
 fn unreachable_or_bad_dip_angles_are_input_errors() {
     let wheel = s1002();
     for target in [0.0, -0.01, f64::NAN, 0.25] {
-        let e = GenericCrossing::designed(
+        let e = design_generic(
             GenericCrossingParams::default(),
             &wheel,
             R0,
@@ -479,7 +479,7 @@ fn rounded_nose_top_has_its_radius_and_keeps_the_design() {
         assert!((circle.radius - r).abs() < 0.02 * r, "x {x}: {circle:?}");
     }
     // The design still gives the V and its dip angle on the rounded nose.
-    let (c, e) = GenericCrossing::designed(p, &s1002(), R0, 0.0, 0.012, &hertz()).unwrap();
+    let (c, e) = design_generic(p, &s1002(), R0, 0.0, 0.012, &hertz()).unwrap();
     assert!((e.estimated_dip_angle_mrad - 12.0).abs() < 0.5, "{e:?}");
     let (x0, x1) = c.x_range();
     let (_, rows) = rows_of(&c, x0 - 0.3, x1 + 0.3, 1e-3);
@@ -844,7 +844,7 @@ fn costs() {
 fn generic_dip_angle_with_a_lateral_shift() {
     // The wheel 5 mm towards the field side: the tread meets the rails elsewhere, the
     // offsets differ, the requested dip holds.
-    let (c, e) = GenericCrossing::designed(
+    let (c, e) = design_generic(
         GenericCrossingParams::default(),
         &s1002(),
         R0,

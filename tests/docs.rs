@@ -165,6 +165,30 @@ fn every_docs_page_named_exists() {
 }
 
 #[test]
+fn every_source_path_the_docs_name_exists() {
+    // The pages and the README point readers at the code by path (`src/wheel/rigid.rs`,
+    // `src/trajectory/`): after files move, each must still be there.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let named = Regex::new(r"`(src/[\w/.-]*[\w/])`").unwrap();
+    let mut bad = Vec::new();
+    for (path, text) in scanned_files() {
+        if !(path.ends_with(".md") && (path.starts_with("docs/") || path == "README.md")) {
+            continue;
+        }
+        for c in named.captures_iter(&text) {
+            if !root.join(&c[1]).exists() {
+                bad.push(format!(
+                    "{path}:{}: {}",
+                    line_of(&text, c.get(0).unwrap().start()),
+                    &c[1]
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "source paths that do not exist: {bad:?}");
+}
+
+#[test]
 fn comments_and_docs_cite_no_issue_numbers() {
     let issue = Regex::new(r"(?i)\bissues?\s+#?\d").unwrap();
     let mut bad = Vec::new();

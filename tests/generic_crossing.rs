@@ -3,7 +3,8 @@
 //! its own in the force history"): runs over the designed 3-D crossing on the FE track.
 
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
-use railimpact::interaction::{simulate, JobCrossing, RunSummary, SimulationInput};
+use railimpact::interaction::{simulate, RunSummary, SimulationInput};
+use railimpact::pipeline::JobCrossing;
 use railimpact::study::{CrossingKind, Move, StudyFile, TrackConfig};
 use railimpact::track::TrackModel;
 use std::path::Path;

@@ -4,12 +4,15 @@
 
 use std::path::Path;
 
+use railimpact::geometry::crossing::{
+    Crossing1d, GenericPair, RailHeights, GENERIC_RAMP_LENGTH_M, NOSE, WING,
+};
 use railimpact::green::MovingGreen;
 use railimpact::interaction::{
-    section_ends, simulate, Crossing1d, GenericPair, Geometry, RigidWheel, RunSummary,
-    SimulationInput, SimulationResult, GENERIC_RAMP_LENGTH_M, NOSE, WING,
+    section_ends, simulate, RunSummary, SimulationInput, SimulationResult,
 };
 use railimpact::study::{Move, StudyFile, TrackKind};
+use railimpact::wheel::RigidWheel;
 use railimpact::Error;
 
 const F0: f64 = 100e3;
@@ -85,7 +88,7 @@ fn v_table(dir: &Path, alpha: f64) -> Crossing1d {
 
 fn input<'a>(
     green: &'a MovingGreen,
-    geo: &'a dyn Geometry,
+    geo: &'a dyn RailHeights,
     speed_kmh: f64,
     mv: Move,
     center: f64,
@@ -112,7 +115,7 @@ fn input<'a>(
 /// c from static equilibrium at the start. Returns F at the loop's sample times and the
 /// time spent at F = 0.
 fn rk4_reference(
-    geo: &dyn Geometry,
+    geo: &dyn RailHeights,
     speed_kmh: f64,
     mv: Move,
     center: f64,
@@ -127,7 +130,7 @@ fn rk4_reference(
 /// body: q̈ + 2ζω_k q̇ + ω_k² q = g_k (F − F0), contact displacement z_w + q.
 #[allow(clippy::too_many_arguments)]
 fn rk4_with_mode(
-    geo: &dyn Geometry,
+    geo: &dyn RailHeights,
     speed_kmh: f64,
     mv: Move,
     center: f64,

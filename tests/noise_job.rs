@@ -222,7 +222,7 @@ fn from_modes_is_the_flexible_wheel_of_the_time_loop() {
     let s = study();
     let rigid = rigid_wheel(&s);
     let zeta = s.vehicle.wheel_damping_ratio;
-    let noise = WheelDynamics::from_modes(rigid, modes, zeta, WheelGeometry::default()).unwrap();
+    let noise = WheelDynamics::from_modes(rigid, modes, zeta, RadiatingWheel::default()).unwrap();
     let fe = FlexibleWheel::new(rigid, modes, zeta).unwrap();
     assert_eq!(noise.modes.len(), fe.modes.len());
     assert!(!noise.modes.is_empty());
@@ -236,7 +236,7 @@ fn from_modes_is_the_flexible_wheel_of_the_time_loop() {
         assert!((2.0 * PI * m.frequency_hz / t.omega - 1.0).abs() < 1e-12);
         assert_eq!(m.damping_ratio, zeta);
     }
-    assert!(WheelDynamics::from_modes(rigid, modes, 1.0, WheelGeometry::default()).is_err());
+    assert!(WheelDynamics::from_modes(rigid, modes, 1.0, RadiatingWheel::default()).is_err());
     // job_wheel: rigid needs no modes, flexible does.
     let mut flex = s.clone();
     flex.vehicle.wheel = WheelModel::Flexible;

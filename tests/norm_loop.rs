@@ -8,10 +8,11 @@ use railimpact::contact::static_solve::PerStepSolver;
 use railimpact::contact::ContactTable;
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
 use railimpact::interaction::contact_law::NormPerStep;
-use railimpact::interaction::crossing3d::table_settings;
 use railimpact::interaction::{
-    simulate, simulate_with_law, JobCrossing, RailForce, RunSummary, SimulationInput,
+    simulate, simulate_with_law, RailForce, RunSummary, SimulationInput,
 };
+use railimpact::pipeline::crossing::table_settings;
+use railimpact::pipeline::JobCrossing;
 use railimpact::study::{ContactModel, CrossingKind, Move, StudyFile, TrackKind};
 use railimpact::track::TrackModel;
 use std::path::Path;

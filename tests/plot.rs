@@ -874,7 +874,7 @@ fn a_norm_study_gets_its_pressure_map_at_the_transition() {
     let g = railimpact::plot::crossing::build(f, tmp.path(), "s.toml", None).unwrap();
     let x = g.estimate.as_ref().unwrap().transition_x_m;
     let (surface, wheel) = g.surface.as_ref().unwrap();
-    let settings = railimpact::interaction::crossing3d::table_settings(f);
+    let settings = railimpact::pipeline::crossing::table_settings(f);
     let map = railimpact::plot::pressure_map::compute(
         surface.as_ref(),
         wheel,

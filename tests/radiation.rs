@@ -4,7 +4,6 @@
 //! roughness.
 
 use num_complex::Complex64 as C64;
-use railimpact::interaction::wheel::RigidWheel;
 use railimpact::noise::contact_filter::contact_filter_db;
 use railimpact::noise::decay::{fit_decay_db_per_m, sleeper_transfer, transfer_profile};
 use railimpact::noise::propagation::{
@@ -15,8 +14,9 @@ use railimpact::noise::radiation::{
 };
 use railimpact::noise::*;
 use railimpact::spectral::{Preparation, ThirdOctave};
-use railimpact::study::TrackConfig;
+use railimpact::study::{NoiseConfig, TrackConfig};
 use railimpact::track::{FeTrack, SectionShape};
+use railimpact::wheel::RigidWheel;
 use std::f64::consts::PI;
 mod common;
 use common::dip;
@@ -118,7 +118,7 @@ fn flexible_wheel() -> WheelDynamics {
     WheelDynamics {
         rigid: rigid_wheel(),
         modes: synthetic_modes(1e-3, 1e5),
-        geometry: WheelGeometry::default(),
+        geometry: RadiatingWheel::default(),
     }
 }
 
@@ -331,7 +331,7 @@ fn baffled_piston_efficiency_limits() {
 
 #[test]
 fn wheel_mode_efficiency_limits() {
-    let g = WheelGeometry::default();
+    let g = RadiatingWheel::default();
     // The rigid disc, axial n = 0: σ = 8/(27π²)(ka)⁴ at low frequency.
     for ka in [0.01, 0.05] {
         let s = wheel_mode_efficiency(ModeKind::Axial, 0, ka, g.radius, g.rim_width);
@@ -642,7 +642,7 @@ fn equivalent_roughness_bands(
 #[test]
 fn rigid_and_flexible_wheels_give_the_same_equivalent_roughness() {
     let bands = ThirdOctave::range(50.0, 5000.0);
-    let rigid = WheelDynamics::rigid(rigid_wheel(), WheelGeometry::default());
+    let rigid = WheelDynamics::rigid(rigid_wheel(), RadiatingWheel::default());
     let flexible = WheelDynamics {
         modes: synthetic_modes(1e-3, 5000.0),
         ..rigid.clone()
@@ -812,7 +812,7 @@ fn noise_config_defaults_parse_and_validate() {
     let iso = d.roughness_spectrum(dir.path(), "study.toml").unwrap();
     assert_eq!(iso, RoughnessSpectrum::iso3095_limit());
     // Beyond the table the end levels hold.
-    use railimpact::noise::config::roughness_level_clamped;
+    use railimpact::noise::setup::roughness_level_clamped;
     assert_eq!(roughness_level_clamped(&iso, 2.0), 17.1);
     assert_eq!(roughness_level_clamped(&iso, 0.001), -11.0);
 }

@@ -8,8 +8,9 @@
 //! resonance with growing amplitude after the crossing (269 kN peak for a 10 m section,
 //! 320 kN for 40 m, placed at the end of the section).
 
+use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
-use railimpact::interaction::{simulate, Crossing1d, RunSummary, SimulationInput};
+use railimpact::interaction::{simulate, RunSummary, SimulationInput};
 use railimpact::study::{Move, StudyFile, TrackConfig, TrackKind};
 use railimpact::track::TrackModel;
 use std::path::Path;

@@ -269,8 +269,7 @@ fn leftover_temp_files_are_ignored_and_stale_ones_removed() {
     write_jobs(dir.path(), &[0]);
     let parts = dir.path().join(PARTS_DIR);
     // A temp of a live writer (this process) and one of a killed local process.
-    let live =
-        railimpact::store::atomic::temp_path(&parts.join(format!("{}.runs.parquet", ORDER[1])));
+    let live = railimpact::io::atomic::temp_path(&parts.join(format!("{}.runs.parquet", ORDER[1])));
     fs::write(&live, b"PAR1 half a file").unwrap();
     let host = live
         .file_name()

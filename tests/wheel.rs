@@ -4,13 +4,14 @@
 
 use std::f64::consts::PI;
 
-use railimpact::interaction::{RigidWheel, WheelDiscrete};
+use railimpact::study::WheelGeometry;
 use railimpact::wheel::axisym::{
     harmonic_modes, harmonic_modes_dense, theta_factor, HarmonicModes,
 };
-use railimpact::wheel::geometry::revolved_volume;
 use railimpact::wheel::modes::nodal_weights;
+use railimpact::wheel::section::revolved_volume;
 use railimpact::wheel::*;
+use railimpact::wheel::{RigidWheel, WheelDiscrete};
 
 const RIGID: RigidWheel = RigidWheel {
     mass: 350.0,

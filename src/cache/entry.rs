@@ -264,7 +264,7 @@ pub(crate) fn write_temp_entry(kind_dir: &Path, key: &CacheKey, payload: &[u8]) 
             key.hash,
             std::process::id(),
             unique_nanos(),
-            crate::store::atomic::host_name()
+            crate::io::atomic::host_name()
         );
         let path = kind_dir.join(name);
         match fs::create_dir(&path) {
@@ -291,7 +291,7 @@ pub(crate) fn temp_writer_gone(name: &str) -> bool {
     let (_hash, pid, _nanos, host) = (fields.next(), fields.next(), fields.next(), fields.next());
     match (pid.and_then(|p| p.parse::<i32>().ok()), host) {
         (Some(pid), Some(host)) if pid > 0 => {
-            host == crate::store::atomic::host_name() && !crate::store::atomic::pid_alive(pid)
+            host == crate::io::atomic::host_name() && !crate::io::atomic::pid_alive(pid)
         }
         _ => false,
     }
@@ -387,7 +387,7 @@ mod tests {
 
     #[test]
     fn a_temp_folder_is_gone_only_for_a_dead_writer_on_this_host() {
-        let host = crate::store::atomic::host_name();
+        let host = crate::io::atomic::host_name();
         let hash = "a".repeat(32);
         let dead = 1 << 23; // above Linux's pid_max: no such process
         let name = |pid: u32, host: &str| format!("{TEMP_PREFIX}{hash}-{pid}-17-{host}");

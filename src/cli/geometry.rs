@@ -16,11 +16,12 @@
 
 use clap::Args;
 use railimpact::contact::static_solve::{solve_static, StaticRequest};
+use railimpact::contact::HertzContact;
 use railimpact::contact::Prescribed;
-use railimpact::geometry::trajectory::{estimate_dip, kinks, static_trajectory, TrajectoryRow};
-use railimpact::interaction::{HertzContact, JobCrossing};
+use railimpact::pipeline::JobCrossing;
 use railimpact::store::{write_csv, write_table, Column};
 use railimpact::study::{self, CrossingKind};
+use railimpact::trajectory::{estimate_dip, kinks, static_trajectory, TrajectoryRow};
 use railimpact::Error;
 use std::path::PathBuf;
 

@@ -3,7 +3,7 @@
 //!
 //! **Wheel.** A body of revolution, nominal rolling radius R0 at its profile's datum
 //! (z_w = 0), shifted laterally by u, centre at track position x, tread-datum height Z
-//! (as in [`crate::geometry::trajectory`]): the rolling radius at track-frame y is
+//! (as in [`crate::geometry::touch`]): the rolling radius at track-frame y is
 //! r(y) = R0 − z_w(y − u), and at longitudinal offset ξ from the centre its surface is
 //! exactly
 //!
@@ -72,7 +72,7 @@ use super::halfspace::{ElasticPair, GridSpec, InfluenceGrid};
 use super::norm::{solve_patches, NormInfo, NormParams, Patch, PatchesSolution, Prescribed};
 use super::padded_len;
 use crate::geometry::crossing::CrossingSurface;
-use crate::geometry::trajectory::{rigid_touch, RigidTouch, XI_WINDOW_PER_RADIUS};
+use crate::geometry::touch::{rigid_touch, RigidTouch, XI_WINDOW_PER_RADIUS};
 use crate::geometry::{Profile, ProfileKind};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -572,7 +572,7 @@ impl<'a> ContactGeometry<'a> {
     }
 
     /// The rigid first touch per rail at x: the zero of approach
-    /// ([`crate::geometry::trajectory::rigid_touch`]).
+    /// ([`crate::geometry::touch::rigid_touch`]).
     pub fn touch(&self, x: f64) -> [Option<RigidTouch>; 2] {
         rigid_touch(
             self.surface,

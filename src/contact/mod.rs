@@ -26,6 +26,7 @@ mod cg;
 mod dcfft;
 pub mod geometry;
 pub mod halfspace;
+pub mod hertz;
 pub mod hertz_ref;
 pub mod norm;
 pub mod static_solve;
@@ -38,6 +39,7 @@ pub use geometry::{
     ContactGeometry, ContactProblem, GapField, GeometrySettings, PatchGrid, RailLoad,
 };
 pub use halfspace::{love_rectangle, ElasticPair, GridSpec, InfluenceGrid};
+pub use hertz::HertzContact;
 pub use hertz_ref::{elliptic_ke, hertz_ellipse, HertzEllipse};
 pub use norm::{
     solve, solve_patches, NormError, NormInfo, NormParams, NormSolution, Patch, PatchesSolution,

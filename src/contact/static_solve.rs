@@ -25,7 +25,7 @@ use super::summary::regions;
 use super::table::{approach_guess, TableSettings};
 use super::uniform::{SlicedRail, UniformRail};
 use crate::geometry::crossing::CrossingSurface;
-use crate::geometry::trajectory::RigidTouch;
+use crate::geometry::touch::RigidTouch;
 use crate::geometry::{load_slices, profile_by_name_or_file, Profile, ProfileKind};
 use crate::{Error, Result};
 use serde::Serialize;

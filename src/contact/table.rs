@@ -4,7 +4,7 @@
 //!
 //! **Why per rail.** The time loop advances the wheel in small steps; the rapid load
 //! transfer between wing rail and nose is carried by the exact rigid-touch heights Z_k(x)
-//! ([`crate::geometry::trajectory`], sampled finely), and at datum height Z each rail's
+//! ([`crate::geometry::touch`], sampled finely), and at datum height Z each rail's
 //! approach is δ_k = Z_k(x) − Z. The force of rail k is then a smooth monotone function of
 //! δ_k at fixed x, slowly varying in x, and the total is F = Σ_k T_k(x, δ_k). Each rail's
 //! table is built from a NORM problem with only that rail ([`ContactGeometry::problem`]
@@ -54,7 +54,7 @@ use super::uniform::profile_fingerprint;
 use crate::cache::codec::{Reader, Writer};
 use crate::cache::{Cache, CacheKey, Outcome};
 use crate::geometry::crossing::CrossingSurface;
-use crate::geometry::trajectory::RigidTouch;
+use crate::geometry::touch::RigidTouch;
 use crate::geometry::Profile;
 use crate::{Error, Result};
 use rayon::prelude::*;

@@ -10,14 +10,14 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::artifacts::Artifacts;
 use crate::contact::static_solve::PerStepSolver;
 use crate::green::MovingGreen;
 use crate::interaction::contact_law::NormPerStep;
 use crate::interaction::{
-    simulate, simulate_with_law, JobCrossing, RailForce, RunSummary, SimulationInput,
-    SimulationResult,
+    simulate, simulate_with_law, RailForce, RunSummary, SimulationInput, SimulationResult,
 };
+use crate::pipeline::artifacts::Artifacts;
+use crate::pipeline::JobCrossing;
 use crate::store::{ExtraColumn, ExtraValue, ForceRows, JobStatus, RunRow, SpectrumRow, ValueType};
 use crate::study::grid::SHORTHANDS;
 use crate::study::ContactModel;
@@ -111,7 +111,7 @@ fn simulate_job(
         let (Some(surface), Some(wheel)) = (&crossing.surface, &crossing.wheel_profile) else {
             return Err("contact.per_step needs a 3-D crossing".into());
         };
-        let settings = crate::interaction::crossing3d::table_settings(f);
+        let settings = crate::pipeline::crossing::table_settings(f);
         let solver =
             PerStepSolver::new(surface.as_ref(), wheel, &settings, &origin).map_err(text)?;
         let mut law = NormPerStep { solver, solves: 0 };

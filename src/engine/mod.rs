@@ -37,7 +37,6 @@
 //! - [`available_threads`]: the CPUs this process may use (`threads.rs`); [`cap_threads`]
 //!   lowers a request above them.
 
-mod artifacts;
 pub mod estimate;
 mod job;
 pub mod preflight;

@@ -24,8 +24,9 @@
 use std::collections::HashSet;
 
 use super::estimate::{Estimate, Limits};
+use crate::geometry::crossing::Crossing1d;
 use crate::geometry::crossing::MeasuredCrossing;
-use crate::interaction::{crossing3d, Crossing1d};
+use crate::pipeline::crossing;
 use crate::study::{self, resolve_path, CrossingKind, Job, LoadedStudy, StudyFile, TrackKind};
 use crate::study::{ContactModel, WheelModel};
 use crate::track::SectionShape;
@@ -154,13 +155,13 @@ fn check_inputs(f: &StudyFile, loaded: &LoadedStudy, read: &mut HashSet<String>)
                 c.file, c.tcp_position_m, c.mirror_y, c.y_offset_mm, c.z_offset_mm
             );
             if once(key) {
-                let params = crossing3d::measured_params(f, dir, origin)?;
+                let params = crossing::measured_params(f, dir, origin)?;
                 MeasuredCrossing::new(params).map_err(|e| named(e, origin, "crossing.file"))?;
             }
         }
         CrossingKind::Generic => {
             if once(format!("crossing.rail_profile\n{}", c.rail_profile)) {
-                crossing3d::generic_params(f, dir, origin)?;
+                crossing::generic_params(f, dir, origin)?;
             }
         }
     }
@@ -170,7 +171,7 @@ fn check_inputs(f: &StudyFile, loaded: &LoadedStudy, read: &mut HashSet<String>)
             f.vehicle.wheel_profile
         ))
     {
-        crossing3d::wheel_profile(f, dir, origin)?;
+        crossing::wheel_profile(f, dir, origin)?;
     }
     if f.vehicle.wheel == WheelModel::Flexible {
         if let Some(o) = &f.vehicle.wheel_outline {

@@ -35,11 +35,11 @@ use std::path::Path;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use super::artifacts::{self, Artifacts, GreenShare};
 use super::job::{panic_message, run_job};
 use super::progress::Progress;
 use crate::cache::{Cache, CacheKey};
 use crate::green::{self, GreenSettings, StationaryGreen, CACHE_KIND, GREEN_FORMAT_VERSION};
+use crate::pipeline::artifacts::{self, Artifacts, GreenShare};
 use crate::study::{Job, LoadedStudy};
 use crate::{store, Error};
 

@@ -40,7 +40,7 @@ use std::path::Path;
 pub const SAMPLE_SPACING: f64 = 1e-4;
 
 /// Names accepted by [`builtin`] (case-insensitive), canonical name first.
-pub const BUILTIN_NAMES: [&str; 3] = ["S1002", "60E1", "UIC60"];
+pub use crate::study::resolve::BUILTIN_PROFILES as BUILTIN_NAMES;
 
 /// A built-in profile by name: "S1002" (wheel), "60E1" or "UIC60" (rail).
 pub fn builtin(name: &str) -> Option<Profile> {
@@ -229,6 +229,17 @@ pub fn rail_60e1() -> Profile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_name_the_study_reserves_is_built_in() {
+        // The study tells names from paths by BUILTIN_NAMES; each must make a profile, in
+        // any case, and a near miss must not.
+        for n in BUILTIN_NAMES {
+            assert!(builtin(n).is_some(), "{n}");
+            assert!(builtin(&n.to_ascii_lowercase()).is_some(), "{n}");
+        }
+        assert!(builtin("S1003").is_none());
+    }
 
     #[test]
     fn s1002_sections_join_and_datum() {

@@ -30,7 +30,7 @@ pub mod simpack;
 pub mod slices;
 pub mod table;
 mod text;
-pub mod trajectory;
+pub mod touch;
 
 pub use builtin::{builtin, profile_by_name_or_file, BUILTIN_NAMES};
 pub use crossing::{
@@ -41,7 +41,4 @@ pub use profile::{
     fit_circle, load_profile, load_profile_as, Circle, Interp, Profile, ProfileKind, UniformZ,
 };
 pub use slices::{load_slices, SlicesProfile};
-pub use trajectory::{
-    crossing_1d, estimate_dip, kinks, rigid_touch, static_trajectory, DipEstimate, Kink,
-    RigidTouch, TrajectoryRow,
-};
+pub use touch::{crossing_1d, rigid_touch, RigidTouch};

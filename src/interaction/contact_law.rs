@@ -19,7 +19,7 @@
 //! Every law must be monotone non-decreasing in δ and zero for δ ≤ min_i(g_env − g_i)
 //! (no rail touched): the loop's root is then unique.
 
-use super::hertz::HertzContact;
+use crate::contact::HertzContact;
 use crate::Result;
 
 /// Patch forces and the slope of their total at one evaluation.

@@ -10,7 +10,7 @@
 //! - [`wheel`]: the wheel as an exact first-order-hold discrete system ([`RigidWheel`],
 //!   [`WheelDiscrete`]);
 //! - [`crossing1d`]: wing and nose height functions, generic or from a CSV table
-//!   ([`Crossing1d`], the [`Geometry`] trait for other crossings);
+//!   ([`Crossing1d`], the [`RailHeights`] trait for other crossings);
 //! - `convolution`: the moving-load convolution, the hot path;
 //! - [`time_loop`]: the step loop and the contact solve ([`simulate`]);
 //! - [`summary`]: peak, minimum, loss of contact ([`RunSummary`]).
@@ -21,21 +21,13 @@
 
 pub mod contact_law;
 mod convolution;
-pub mod crossing1d;
-pub mod crossing3d;
-pub mod hertz;
 pub mod summary;
 pub mod time_loop;
-pub mod wheel;
 
 pub use contact_law::{
     approach_for_force, ContactEval, ContactLaw, HertzLaw, PerRailLaw, RailForce,
 };
-pub use crossing1d::{Crossing1d, GenericPair, Geometry, GENERIC_RAMP_LENGTH_M, NOSE, WING};
-pub use crossing3d::JobCrossing;
-pub use hertz::HertzContact;
 pub use summary::RunSummary;
 pub use time_loop::{
     section_ends, simulate, simulate_with_law, LoopInfo, SimulationInput, SimulationResult,
 };
-pub use wheel::{RigidWheel, WheelDiscrete, WheelState};

@@ -5,7 +5,7 @@
 //! n = 0 … N, N = ⌊|x_end − x_start| / (VΔt)⌋, t_n = n·Δt.
 //!
 //! **Displacements** (each exact for a force linear between samples, see
-//! [`super::wheel`] and [`MovingGreen`]):
+//! [`crate::wheel::rigid`] and [`MovingGreen`]):
 //! - rail under the wheel, positive *down*: z_r(n) = P_n + G0_n·F_n, with the past
 //!   P_n = Σ_{m≥1} F_{n−m} G(x_{n−m}, m) and G0_n = G(x_n, 0) (see `convolution.rs`);
 //! - wheel from its static position, positive *up*: z_w(n) = K_n + β·(F_n − F0), with K_n
@@ -69,10 +69,10 @@ use super::contact_law::{
     approach_for_force, envelope, ContactLaw, HertzLaw, PerRailLaw, RailForce,
 };
 use super::convolution::MovingConvolution;
-use super::crossing1d::{Geometry, NOSE, WING};
-use super::hertz::HertzContact;
-use super::wheel::RigidWheel;
+use crate::contact::HertzContact;
+use crate::geometry::crossing::{RailHeights, NOSE, WING};
 use crate::wheel::FlexibleWheel;
+use crate::wheel::RigidWheel;
 
 /// Everything one run needs, in SI units.
 #[derive(Clone, Copy)]
@@ -87,7 +87,7 @@ pub struct SimulationInput<'a> {
     /// `Some`: per-rail force–approach curves (a NORM contact table) replace the Hertz
     /// springs ([`PerRailLaw`]); see also [`simulate_with_law`].
     pub rails: Option<&'a dyn RailForce>,
-    pub geometry: &'a dyn Geometry,
+    pub geometry: &'a dyn RailHeights,
     /// Speed V (m/s).
     pub speed: f64,
     pub r#move: Move,
@@ -136,7 +136,7 @@ impl<'a> SimulationInput<'a> {
     pub fn from_study(
         study: &StudyFile,
         green: &'a MovingGreen,
-        geometry: &'a dyn Geometry,
+        geometry: &'a dyn RailHeights,
         origin: &str,
     ) -> Result<Self> {
         let v = &study.vehicle;

@@ -20,9 +20,9 @@
 //!   (all three over the same T).
 //! - The impacted rail is the one nearer the receiver (A).
 
-use super::config::NoiseSetup;
 use super::propagation::P_REF;
 use super::roughness::{equivalent_roughness, roughness_band_levels_db};
+use super::setup::NoiseSetup;
 use super::sources::TrackSource;
 use super::wheel_modes::WheelDynamics;
 use crate::spectral::{a_weighting_db, band_energies, level_db, total_level_db, Spectrum};

@@ -50,22 +50,23 @@
 //! `runs.rolling_noise_dba` = [`RollingNoise::overall_dba`]. [`rolling_table`]: rolling
 //! noise per band over a list of speeds, with [`rolling_summary`] the overall dB(A) of each.
 
-use super::config::NoiseSetup;
 use super::decay::TrackResponse;
 use super::impact::{impact_noise, ImpactInputs, ImpactNoise};
 use super::iso3095::RoughnessSpectrum;
 use super::propagation::P_REF;
 use super::rolling::{rolling_noise_from_transfer, RollingNoise, RollingTransfer};
 use super::roughness::{dynamic_force_spectrum, equivalent_roughness, roughness_band_levels_db};
+use super::setup::NoiseSetup;
 use super::sources::TrackSource;
 use super::wheel_modes::WheelDynamics;
-use crate::interaction::{RigidWheel, SimulationResult};
+use crate::interaction::SimulationResult;
 use crate::spectral::{
     a_weighting_db, band_energies, level_db, total_level_db, Preparation, Spectrum,
 };
 use crate::store::{Column, SpectrumRow};
 use crate::study::{StudyFile, WheelModel};
 use crate::track::{FeTrack, LumpedTrack, SectionShape, TrackModel};
+use crate::wheel::RigidWheel;
 use crate::{Error, Result};
 use num_complex::Complex64 as C64;
 use rayon::prelude::*;

@@ -31,7 +31,6 @@
 //! [`rolling_noise_from_transfer`] per speed.
 
 pub mod bessel;
-pub mod config;
 pub mod contact_filter;
 pub mod decay;
 pub mod impact;
@@ -41,10 +40,10 @@ pub mod propagation;
 pub mod radiation;
 pub mod rolling;
 pub mod roughness;
+pub mod setup;
 pub mod sources;
 pub mod wheel_modes;
 
-pub use config::{NoiseConfig, NoiseSetup};
 pub use decay::{ContinuousTrack, TrackPoint, TrackResponse};
 pub use impact::{impact_noise, ImpactInputs, ImpactNoise};
 pub use iso3095::{RoughnessSpectrum, ISO3095_LIMIT_DB, ISO3095_WAVELENGTHS_CM};
@@ -60,5 +59,6 @@ pub use roughness::{
     dynamic_force_spectrum, equivalent_roughness, equivalent_roughness_on_grid,
     force_per_roughness, roughness_band_levels_db, ROUGHNESS_REFERENCE_M,
 };
+pub use setup::NoiseSetup;
 pub use sources::{PowerPerForce, TrackSource};
-pub use wheel_modes::{WheelDynamics, WheelGeometry, WheelMode};
+pub use wheel_modes::{RadiatingWheel, WheelDynamics, WheelMode};

@@ -59,10 +59,7 @@
 use super::bessel::{j0, j1, y0, y1};
 use std::f64::consts::PI;
 
-/// Density of air (kg/m³), 20 °C.
-pub const RHO_AIR: f64 = 1.21;
-/// Speed of sound in air (m/s), 20 °C.
-pub const C_AIR: f64 = 343.0;
+pub use crate::study::noise::{C_AIR, RHO_AIR};
 
 /// Wavenumber k = 2πf/c₀ (rad/m).
 pub fn wavenumber(f_hz: f64, c: f64) -> f64 {

@@ -27,11 +27,11 @@
 //! $d$ the distance from the source line (rail head; wheel centre at its radius above it) to
 //! the receiver. This equals the L_eq over the time a 20 m car takes to pass.
 
-use super::config::{roughness_level_clamped, NoiseSetup};
 use super::contact_filter::contact_filter_db;
 use super::iso3095::RoughnessSpectrum;
 use super::propagation::{level_db, P_REF};
 use super::roughness::force_per_roughness;
+use super::setup::{roughness_level_clamped, NoiseSetup};
 use super::sources::{PowerPerForce, TrackSource};
 use super::wheel_modes::WheelDynamics;
 use crate::spectral::{a_weighting_db, total_level_db, ThirdOctave};

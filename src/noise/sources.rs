@@ -14,10 +14,10 @@
 //! Contact force per unit roughness: $H_{rF} = 1/(\alpha_R + \alpha_W + 1/k_H)$
 //! ([`super::force_per_roughness`]).
 
-use super::config::NoiseSetup;
 use super::decay::{TrackPoint, TrackResponse};
 use super::propagation::decaying_line_factor;
 use super::radiation::{baffled_rectangle_efficiency, cylinder_dipole_efficiency, wavenumber};
+use super::setup::NoiseSetup;
 use super::wheel_modes::WheelDynamics;
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;

@@ -32,8 +32,8 @@
 //! a radial mode (tangential surface motion radiates nothing).
 
 use super::radiation::{wheel_mode_efficiency, ModeKind};
-use crate::interaction::wheel::RigidWheel;
 use crate::wheel::modes::ModeKind as FeModeKind;
+use crate::wheel::RigidWheel;
 use crate::Result;
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;
@@ -68,7 +68,7 @@ impl WheelMode {
 
 /// Geometry of the radiating wheel (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WheelGeometry {
+pub struct RadiatingWheel {
     /// Wheel (tread) radius a (m).
     pub radius: f64,
     /// Rim (tread band) width b (m).
@@ -79,7 +79,7 @@ pub struct WheelGeometry {
     pub mass: f64,
 }
 
-impl Default for WheelGeometry {
+impl Default for RadiatingWheel {
     /// 920 mm freight wheel (docs/model.md §4), rim 135 mm, hub 0.1 m, 350 kg (A).
     fn default() -> Self {
         Self {
@@ -96,12 +96,12 @@ impl Default for WheelGeometry {
 pub struct WheelDynamics {
     pub rigid: RigidWheel,
     pub modes: Vec<WheelMode>,
-    pub geometry: WheelGeometry,
+    pub geometry: RadiatingWheel,
 }
 
 impl WheelDynamics {
     /// The rigid wheel alone (rigid-body radiation only).
-    pub fn rigid(rigid: RigidWheel, geometry: WheelGeometry) -> Self {
+    pub fn rigid(rigid: RigidWheel, geometry: RadiatingWheel) -> Self {
         Self {
             rigid,
             modes: Vec::new(),
@@ -115,7 +115,7 @@ impl WheelDynamics {
         rigid: RigidWheel,
         modes: &crate::wheel::WheelModes,
         damping_ratio: f64,
-        geometry: WheelGeometry,
+        geometry: RadiatingWheel,
     ) -> Result<Self> {
         crate::wheel::receptance::check_damping_ratio(damping_ratio)?;
         let modes = crate::wheel::receptance::contact_modes(modes)

@@ -12,7 +12,7 @@ use plotters::coord::Shift;
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
 
 use super::style;
-use crate::store::atomic::{write_atomic, write_text_atomic};
+use crate::io::atomic::{write_atomic, write_text_atomic};
 use crate::{Error, Result};
 
 /// Outcome of drawing: the reason as text when plotters fails (bad layout, font).

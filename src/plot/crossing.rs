@@ -1,10 +1,10 @@
 //! The crossing geometry of a job, as its jobs ran over it, for the trajectory figure and
 //! the pressure map (docs/model.md §6): the rails' rigid heights as seen by the wheel on 1 mm
 //! rows over the crossing region, the quasi-static trajectory under the static load
-//! ([`crate::geometry::trajectory::static_trajectory`], Hertz law C_H from F0 and k_H of
+//! ([`crate::trajectory::static_trajectory`], Hertz law C_H from F0 and k_H of
 //! the study), the dip angle estimated from it
-//! ([`crate::geometry::trajectory::estimate_dip`]) and its kinks
-//! ([`crate::geometry::trajectory::kinks`]).
+//! ([`crate::trajectory::estimate_dip`]) and its kinks
+//! ([`crate::trajectory::kinks`]).
 //!
 //! The crossing is the jobs' own ([`JobCrossing::load_or_build`]: the generic crossing
 //! designed for the study's dip angle with the study's Hertz law, or the measured one),
@@ -16,14 +16,14 @@
 //! - `"measured"`: the slices' whole range.
 
 use crate::cache::Cache;
+use crate::contact::HertzContact;
+use crate::geometry::crossing::Crossing1d;
 use crate::geometry::crossing::CrossingSurface;
-use crate::geometry::trajectory::{
-    estimate_dip, kinks, static_trajectory, DipEstimate, Kink, TrajectoryRow,
-};
+use crate::geometry::crossing::RailHeights;
 use crate::geometry::Profile;
-use crate::interaction::crossing1d::Geometry;
-use crate::interaction::{Crossing1d, HertzContact, JobCrossing};
+use crate::pipeline::JobCrossing;
 use crate::study::{CrossingKind, StudyFile};
+use crate::trajectory::{estimate_dip, kinks, static_trajectory, DipEstimate, Kink, TrajectoryRow};
 use std::path::Path;
 use std::sync::Arc;
 

@@ -6,7 +6,7 @@
 //! load F0, on both rails at once: Kalker's NORM on the half-space
 //! ([`ContactGeometry::solve_growing`], prescribed total force, the grids grown until the
 //! patches lie inside them) with the study's contact settings
-//! ([`crate::interaction::crossing3d::table_settings`]: E, ν, cell size `contact.grid_mm`,
+//! ([`crate::pipeline::crossing::table_settings`]: E, ν, cell size `contact.grid_mm`,
 //! R0, lateral shift). One solve, milliseconds.
 //!
 //! The map: lateral position y (mm, + towards the field side) across, longitudinal position

@@ -256,7 +256,7 @@ pub(super) fn geometry_figures(
             .estimate
             .as_ref()
             .map_or(f.crossing.transition_x_m, |e| e.transition_x_m);
-        let settings = crate::interaction::crossing3d::table_settings(f);
+        let settings = crate::pipeline::crossing::table_settings(f);
         match pressure_map::compute(
             surface.as_ref(),
             wheel,

@@ -6,9 +6,9 @@
 //!   wing rail and the crossing nose as the wheel sees them (thin), the wheel's tread-datum
 //!   height in static equilibrium under F0 (thick black), the transition x_t (where the
 //!   nose takes over) and two grey dashed lines fitted over [`DIP_FIT_WINDOW_M`] either
-//!   side of the two-contact zone, as [`crate::geometry::trajectory::estimate_dip`] fits
+//!   side of the two-contact zone, as [`crate::trajectory::estimate_dip`] fits
 //!   them: their slope change is the estimated dip angle; a red dot at every kink of the
-//!   trajectory ([`crate::geometry::trajectory::kinks`]: a slope change above 0.5 mrad
+//!   trajectory ([`crate::trajectory::kinks`]: a slope change above 0.5 mrad
 //!   within 50 mm), the dip itself among them.
 //! - Lower panel: the static load shared by wing rail and nose (kN).
 
@@ -19,7 +19,7 @@ use super::lines::{Layout, Line, LineFigure, Marker, Panel, Stroke};
 use super::series::{extent, padded};
 use super::style;
 use crate::geometry::line_fit::fit_line;
-use crate::geometry::trajectory::{TrajectoryRow, DIP_FIT_WINDOW_M};
+use crate::trajectory::{TrajectoryRow, DIP_FIT_WINDOW_M};
 
 /// Name in the list of figures not drawn.
 pub const FIGURE: &str = "quasi-static trajectory and estimated dip angle";

@@ -33,7 +33,6 @@ use std::path::Path;
 use arrow_array::RecordBatch;
 use arrow_schema::SchemaRef;
 
-use super::atomic::{remove_stale_temps, sync_dir, FileLock};
 use super::encode::runs_batch;
 use super::parquet_io::{read, row_group_jobs, StreamWriter};
 use super::parts::{
@@ -42,6 +41,7 @@ use super::parts::{
 };
 use super::rows::{JobStatus, RunRow};
 use super::schema::{force_schema, runs_schema, spectra_schema, ExtraColumn, ValueType};
+use crate::io::atomic::{remove_stale_temps, sync_dir, FileLock};
 use crate::{Error, Result};
 
 /// The lock file of a results folder, inside its parts folder.

@@ -18,7 +18,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::Serialize;
 
-use super::atomic::write_text_atomic;
+use crate::io::atomic::write_text_atomic;
 use crate::{Error, Result};
 
 /// Job counts of a run. `cached`: jobs not run because a previous run had completed them.

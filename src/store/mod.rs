@@ -23,7 +23,6 @@
 //! Rows are [`RunRow`], [`ForceRows`] and [`SpectrumRow`]; a failed job is a `RunRow` with
 //! status failed, the error text, null physics values, and empty force rows and spectra.
 
-pub mod atomic;
 pub mod consolidate;
 pub mod decode;
 pub mod encode;
@@ -34,7 +33,7 @@ pub mod rows;
 pub mod schema;
 pub mod table;
 
-pub use atomic::{write_text_atomic, FileLock};
+pub use crate::io::atomic::{write_text_atomic, FileLock};
 pub use consolidate::{
     consolidate, consolidate_locked, consolidation_needed, lock_results, ConsolidateReport,
 };

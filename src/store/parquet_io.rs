@@ -14,7 +14,7 @@ use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::ParquetMetaData;
 use parquet::file::properties::WriterProperties;
 
-use super::atomic::{sync_dir, temp_path};
+use crate::io::atomic::{sync_dir, temp_path};
 use crate::{Error, Result};
 
 fn err(path: &Path, e: impl std::fmt::Display) -> Error {

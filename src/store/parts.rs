@@ -22,11 +22,11 @@ use std::time::SystemTime;
 /// A part's file as it was opened: path, inode and modification time.
 pub(crate) type OpenedFile = (PathBuf, u64, SystemTime);
 
-use super::atomic::{remove_stale_temps, sync_dir, STALE_TEMP_AGE};
 use super::decode::runs_from_batch;
 use super::encode::{force_batch, runs_batch, spectra_batch};
 use super::parquet_io::{open, open_file, read, read_from, StreamWriter};
 use super::rows::{ForceRows, JobStatus, RunRow, SpectrumRow};
+use crate::io::atomic::{remove_stale_temps, sync_dir, STALE_TEMP_AGE};
 use crate::{Error, Result};
 
 /// Folder of the parts inside a results folder.

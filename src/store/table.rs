@@ -14,8 +14,8 @@ use std::sync::Arc;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray};
 use arrow_schema::{DataType, Field, Schema};
 
-use super::atomic::write_atomic;
 use super::parquet_io::write_file;
+use crate::io::atomic::write_atomic;
 use crate::{Error, Result};
 
 /// One column of values.

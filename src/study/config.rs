@@ -24,7 +24,7 @@ pub struct StudyFile {
     pub crossing: CrossingConfig,
     pub contact: ContactConfig,
     pub simulation: SimulationConfig,
-    pub noise: crate::noise::NoiseConfig,
+    pub noise: super::noise::NoiseConfig,
 }
 
 /// `[study]`: naming and the single-job values of the grid shorthands.
@@ -123,7 +123,7 @@ pub struct VehicleConfig {
     /// side positive).
     pub lateral_shift_mm: f64,
     /// `wheel = "flexible"`: the generic freight-wheel cross-section (metres).
-    pub wheel_geometry: crate::wheel::WheelGeometry,
+    pub wheel_geometry: super::wheel::WheelGeometry,
     /// `wheel = "flexible"`: a closed r–z outline (CSV `r_m, z_m`) replacing
     /// `wheel_geometry`, relative to the study file.
     pub wheel_outline: Option<String>,
@@ -151,7 +151,7 @@ impl Default for VehicleConfig {
             wheel_profile: "S1002".into(),
             wheel_radius_mm: 460.0,
             lateral_shift_mm: 0.0,
-            wheel_geometry: crate::wheel::WheelGeometry::default(),
+            wheel_geometry: super::wheel::WheelGeometry::default(),
             wheel_outline: None,
             wheel_modes_max_hz: 4000.0,
             wheel_mesh_size_m: 0.01,

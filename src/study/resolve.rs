@@ -46,12 +46,18 @@ pub const NAME_OR_PATH_FIELDS: [(&str, IsBuiltin); 3] = [
     ("noise.roughness", is_builtin_roughness),
 ];
 
+/// The names of the built-in profiles (case-insensitive; `crate::geometry::builtin` makes
+/// each of them): the S1002 wheel and the 60E1 rail, also called UIC60.
+pub const BUILTIN_PROFILES: [&str; 3] = ["S1002", "60E1", "UIC60"];
+
 fn is_builtin_profile(s: &str) -> bool {
-    crate::geometry::builtin(s).is_some()
+    BUILTIN_PROFILES
+        .iter()
+        .any(|n| n.eq_ignore_ascii_case(s.trim()))
 }
 
 fn is_builtin_roughness(s: &str) -> bool {
-    s.eq_ignore_ascii_case(crate::noise::config::ISO3095)
+    s.eq_ignore_ascii_case(super::noise::ISO3095)
 }
 
 /// Whether the value of the dotted field `key` is a path to resolve.

@@ -45,7 +45,7 @@ pub struct Material {
 pub const STEEL: Material = Material {
     youngs_modulus: 210e9,
     poisson_ratio: 0.3,
-    density: super::geometry::STEEL_DENSITY,
+    density: super::section::STEEL_DENSITY,
 };
 
 /// Shape functions and their derivatives (∂/∂ξ, ∂/∂η) at (ξ, η).

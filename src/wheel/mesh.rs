@@ -13,7 +13,8 @@
 
 use std::collections::HashMap;
 
-use super::geometry::{WheelGeometry, WheelSection};
+use super::section::WheelSection;
+use crate::study::WheelGeometry;
 use crate::Result;
 
 /// A mesh of 8-node quadrilaterals in the r–z half-plane.
@@ -267,7 +268,7 @@ impl Builder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wheel::geometry::revolved_volume;
+    use crate::wheel::section::revolved_volume;
 
     #[test]
     fn generic_mesh_covers_the_outline_and_has_the_contact_node() {

@@ -1,7 +1,7 @@
 //! The flexible wheel (docs/model.md §4): axisymmetric finite elements of the wheel's
 //! cross-section with circumferential harmonics, modal synthesis of the point receptance at
 //! the contact, and its exact discrete form for the time loop. The rigid wheel is
-//! [`crate::interaction::RigidWheel`]; the flexible one adds the wheel's modes to the same
+//! [`crate::wheel::RigidWheel`]; the flexible one adds the wheel's modes to the same
 //! mass and suspension.
 //!
 //! Pipeline, one file per stage:
@@ -26,7 +26,6 @@
 
 pub mod axisym;
 pub mod element;
-pub mod geometry;
 mod lanczos;
 pub mod mesh;
 pub mod modal;
@@ -34,13 +33,16 @@ pub mod modes;
 pub mod outline;
 mod outline_mesh;
 pub mod receptance;
+pub mod rigid;
+pub mod section;
 
 pub use element::{Material, STEEL};
-pub use geometry::{Outline, WheelGeometry, WheelSection};
 pub use mesh::Mesh;
 pub use modal::{modal_analysis, ModalSettings, WheelMode, WheelModes, WHEEL_FORMAT_VERSION};
 pub use modes::{mobility_table, modal_summary, MobilityRow, ModeKind, ModeRow};
 pub use receptance::{FlexibleDiscrete, FlexibleWheel, ModalTerm};
+pub use rigid::{RigidWheel, WheelDiscrete, WheelState};
+pub use section::{Outline, WheelSection};
 
 use crate::cache::{Cache, CacheKey, Outcome};
 use crate::Result;
@@ -113,8 +115,8 @@ pub fn section_from_study(
 }
 
 /// The rigid wheel of a study's `[vehicle]` table (SI).
-pub fn rigid_from_study(v: &crate::study::VehicleConfig) -> crate::interaction::RigidWheel {
-    crate::interaction::RigidWheel {
+pub fn rigid_from_study(v: &crate::study::VehicleConfig) -> crate::wheel::RigidWheel {
+    crate::wheel::RigidWheel {
         mass: v.unsprung_mass_kg,
         stiffness: v.primary_stiffness_mn_per_m * 1e6,
         damping: v.primary_damping_kns_per_m * 1e3,

@@ -30,9 +30,9 @@ use serde::{Deserialize, Serialize};
 
 use super::axisym::{harmonics_below, theta_factor, Bore};
 use super::element::Material;
-use super::geometry::WheelSection;
 use super::mesh::Mesh;
 use super::modes::{classify, nodal_weights, ModeKind};
+use super::section::WheelSection;
 use crate::cache::codec::{Reader, Writer};
 use crate::{Error, Result};
 

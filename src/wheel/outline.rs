@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use super::geometry::signed_area;
+use super::section::signed_area;
 use crate::io::csv::{self, Column, Spec};
 use crate::{Error, Result};
 

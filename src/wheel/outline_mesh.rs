@@ -13,9 +13,9 @@
 //!
 //! The result is checked: the quadrilaterals' area equals the polygon's.
 
-use super::geometry::signed_area;
 use super::mesh::{Builder, Mesh};
 use super::outline::Outline;
+use super::section::signed_area;
 use crate::{Error, Result};
 
 /// Meshes `o` with element size ≈ `h` (m).
@@ -262,7 +262,8 @@ fn delaunay(pts: &[[f64; 2]]) -> std::result::Result<Vec<[usize; 3]>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wheel::geometry::{revolved_volume, WheelGeometry};
+    use crate::study::WheelGeometry;
+    use crate::wheel::section::revolved_volume;
 
     #[test]
     fn outline_of_the_generic_wheel_meshes_with_exact_volume_and_contact() {

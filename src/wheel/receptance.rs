@@ -42,7 +42,7 @@
 use num_complex::Complex64;
 
 use super::modal::WheelModes;
-use crate::interaction::{RigidWheel, WheelDiscrete, WheelState};
+use crate::wheel::{RigidWheel, WheelDiscrete, WheelState};
 use crate::{Error, Result};
 
 /// One modal term of the contact receptance.

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use railimpact::interaction::HertzContact;
+use railimpact::contact::HertzContact;
 
 /// A file of the test bank, `tests/data/<name>`.
 pub fn data(name: &str) -> PathBuf {

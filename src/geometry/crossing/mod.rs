@@ -24,9 +24,11 @@
 //! This file is the contract between the geometry, the contact geometry and tables
 //! (`crate::contact`), and the trajectory.
 
+pub mod crossing1d;
 pub mod generic;
 pub mod measured;
 
+pub use crossing1d::{Crossing1d, GenericPair, RailHeights, GENERIC_RAMP_LENGTH_M};
 pub use generic::{GenericCrossing, GenericCrossingParams};
 pub use measured::{load_section_folder, MeasuredCrossing, MeasuredCrossingParams};
 

@@ -52,7 +52,7 @@ use super::GenericCrossing;
 use crate::cache::codec::Writer;
 use crate::geometry::crossing::{NOSE, WING};
 use crate::geometry::profile::Profile;
-use crate::geometry::trajectory::crossing_1d_window;
+use crate::geometry::touch::crossing_1d_window;
 use crate::{Error, Result};
 
 /// Version of the design procedure, part of every generic crossing's cache key: bump it
@@ -334,7 +334,7 @@ impl BaseHeights {
         };
         let plain_wing = h.z[WING][0].ok_or_else(|| absent("wing rail before the throat", lo))?;
         let far = station_end + 1.0;
-        let plain_nose = crate::geometry::trajectory::rigid_touch(
+        let plain_nose = crate::geometry::touch::rigid_touch(
             &plain_base,
             w.profile,
             w.radius_m,
@@ -343,7 +343,7 @@ impl BaseHeights {
         )[NOSE]
             .ok_or_else(|| absent("nose past its stations", far))?
             .height_m;
-        let full = |h: &crate::interaction::Crossing1d| {
+        let full = |h: &crate::geometry::crossing::Crossing1d| {
             h.z[NOSE]
                 .last()
                 .copied()

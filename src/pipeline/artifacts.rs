@@ -21,8 +21,8 @@ use std::sync::{Arc, Mutex, Weak};
 use crate::cache::Cache;
 use crate::contact::ContactTable;
 use crate::green::StationaryGreen;
-use crate::interaction::JobCrossing;
 use crate::noise::NoisePrep;
+use crate::pipeline::JobCrossing;
 use crate::study::ContactModel;
 use crate::study::{CrossingKind, Job, LoadedStudy, Move, WheelModel};
 use crate::track::TrackModel;
@@ -133,7 +133,7 @@ pub(crate) fn obtain_rest(
     };
     let table = match (&crossing, f.contact.model, f.contact.per_step) {
         (Some(c), ContactModel::Norm, false) => {
-            let settings = crate::interaction::crossing3d::table_settings(f);
+            let settings = crate::pipeline::crossing::table_settings(f);
             let surface = c.surface.as_deref().expect("3-D crossing");
             let wheel = c.wheel_profile.as_ref().expect("3-D crossing");
             let (t, outcome) =

@@ -43,6 +43,7 @@
 
 use std::path::Path;
 
+use super::{NOSE, WING};
 use crate::io::csv::{self, Column, Spec};
 use crate::study::CrossingConfig;
 use crate::{Error, Result};
@@ -62,14 +63,10 @@ const TABLE_SPEC: Spec = Spec::new(
 /// over ≈0.3 m after it (s = ½).
 pub const GENERIC_RAMP_LENGTH_M: f64 = 0.6;
 
-/// Index of the wing rail in [`Geometry::heights`].
-pub const WING: usize = 0;
-/// Index of the crossing nose in [`Geometry::heights`].
-pub const NOSE: usize = 1;
-
 /// What the time loop needs from a crossing: the running-surface heights (m, up) of the
-/// wing rail and the crossing nose under the wheel at `x`, `None` where absent.
-pub trait Geometry: Send + Sync {
+/// wing rail and the crossing nose under the wheel at `x` (indexed by [`WING`] and
+/// [`NOSE`]), `None` where absent.
+pub trait RailHeights: Send + Sync {
     fn heights(&self, x: f64) -> [Option<f64>; 2];
 
     /// The height of the rail that carries the wheel rigidly: the higher one.
@@ -250,7 +247,7 @@ impl Crossing1d {
     }
 }
 
-impl Geometry for Crossing1d {
+impl RailHeights for Crossing1d {
     fn heights(&self, x: f64) -> [Option<f64>; 2] {
         let n = self.x.len();
         if x <= self.x[0] {

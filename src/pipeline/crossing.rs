@@ -1,7 +1,7 @@
 //! The crossing a job's wheel runs over, from its study: the 1-D pair or table
 //! (`crossing.kind = "profile-1d"`), or the real 3-D surfaces (`"generic"`, `"measured"`,
 //! `crate::geometry::crossing`) turned into the rails' rigid-touch heights at 1 mm
-//! (`crate::geometry::trajectory::crossing_1d`), which the time loop reads like a 1-D
+//! (`crate::geometry::touch::crossing_1d`), which the time loop reads like a 1-D
 //! table while the contact law (Hertz per rail or a NORM table per rail) supplies the
 //! elastic approach (`super::contact_law`).
 //!
@@ -17,17 +17,18 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use super::crossing1d::Crossing1d;
-use super::hertz::HertzContact;
 use crate::cache::codec::{Reader, Writer};
+use crate::contact::HertzContact;
 use crate::geometry::crossing::generic::{Offsets, VDesign};
+use crate::geometry::crossing::Crossing1d;
 use crate::geometry::crossing::{
     CrossingSurface, GenericCrossing, GenericCrossingParams, MeasuredCrossing,
     MeasuredCrossingParams,
 };
-use crate::geometry::trajectory::{crossing_1d, dip_of, DipEstimate};
+use crate::geometry::touch::crossing_1d;
 use crate::geometry::{profile_by_name_or_file, Profile, ProfileKind};
 use crate::study::{resolve_path, CrossingKind, StudyFile};
+use crate::trajectory::{design_generic, dip_of, DipEstimate};
 use crate::{Error, Result};
 
 /// A job's crossing: what the time loop reads, and the surfaces behind it.
@@ -204,7 +205,7 @@ impl JobCrossing {
         let hertz = study_hertz(study)?;
         let (surface, dip, design): (Arc<dyn CrossingSurface>, _, _) = match base {
             Base::Generic(g) => {
-                let (g, dip) = GenericCrossing::designed(
+                let (g, dip) = design_generic(
                     g.params().clone(),
                     &wheel,
                     r0,
