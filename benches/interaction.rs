@@ -11,6 +11,7 @@ use railimpact::cache::Cache;
 use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{self, GreenSettings, MovingGreen};
 use railimpact::interaction::{simulate, SimulationInput};
+use railimpact::pipeline::JobParams;
 use railimpact::study::StudyFile;
 use std::hint::black_box;
 use std::path::Path;
@@ -29,7 +30,9 @@ fn time_loop(c: &mut Criterion) {
         let mut job = study.clone();
         job.vehicle.speed_kmh = speed_kmh;
         let mg = MovingGreen::from_stationary(&sg, speed_kmh / 3.6, 1.0);
-        let input = SimulationInput::from_study(&job, &mg, &geometry, "bench").unwrap();
+        let input = JobParams::resolve(&job, "bench")
+            .and_then(|p| p.simulation_input(&mg, &geometry, "bench"))
+            .unwrap();
         let steps = simulate(&input).unwrap().t_s.len();
         eprintln!("{speed_kmh} km/h: {steps} steps × {} lags", mg.n_lags);
         g.bench_function(
@@ -95,7 +98,9 @@ fn model_variants(c: &mut Criterion) {
         railimpact::wheel::flexible_from_study(&cache, &study.vehicle, Path::new("."), "bench")
             .unwrap();
     let mg = MovingGreen::from_stationary(&sg, study.vehicle.speed_kmh / 3.6, 1.0);
-    let base = SimulationInput::from_study(&study, &mg, &crossing.heights, "bench").unwrap();
+    let base = JobParams::resolve(&study, "bench")
+        .and_then(|p| p.simulation_input(&mg, &crossing.heights, "bench"))
+        .unwrap();
     let mut g = c.benchmark_group("job variants (reference track, generic crossing, 100 km/h)");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     g.bench_function("rigid wheel, Hertz", |b| {

@@ -12,8 +12,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use railimpact::cache::Cache;
 use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{self, GreenSettings, MovingGreen};
-use railimpact::interaction::{simulate, SimulationInput};
+use railimpact::interaction::simulate;
 use railimpact::noise::{job_wheel, NoisePrep};
+use railimpact::pipeline::JobParams;
 use railimpact::study::{StudyFile, WheelModel};
 use railimpact::track::TrackModel;
 use railimpact::wheel::{self, ModalSettings, WheelSection};
@@ -32,7 +33,9 @@ fn noise_stage(c: &mut Criterion) {
     let geometry = Crossing1d::from_config(&study.crossing, here, "bench").unwrap();
     let speed = study.vehicle.speed_kmh / 3.6;
     let mg = MovingGreen::from_stationary(&sg, speed, 1.0);
-    let input = SimulationInput::from_study(&study, &mg, &geometry, "bench").unwrap();
+    let input = JobParams::resolve(&study, "bench")
+        .and_then(|p| p.simulation_input(&mg, &geometry, "bench"))
+        .unwrap();
     let result = simulate(&input).unwrap();
     let track = TrackModel::from_config(&study.track, here, "bench").unwrap();
     let (modes, _) = wheel::load_or_build(

@@ -39,8 +39,7 @@ use railimpact::plot::style;
 use railimpact::study::{self, Move, WheelModel};
 use railimpact::wheel::axisym::{harmonics_below, theta_factor, Bore};
 use railimpact::wheel::{
-    flexible_from_study, rigid_from_study, section_from_study, FlexibleWheel, Mesh, ModalTerm,
-    STEEL,
+    flexible_from_study, section_from_study, FlexibleWheel, Mesh, ModalTerm, RigidWheel, STEEL,
 };
 use realfft::RealFftPlanner;
 
@@ -84,7 +83,7 @@ fn held_hub_wheel(f: &study::StudyFile, dir: &Path, origin: &str) -> Res<Flexibl
     let g_max = terms.iter().map(|m| m.gain).fold(0.0, f64::max);
     terms.retain(|m| m.omega > 0.0 && m.gain > 1e-12 * g_max);
     Ok(FlexibleWheel {
-        rigid: rigid_from_study(&f.vehicle),
+        rigid: RigidWheel::from_config(&f.vehicle),
         modes: terms,
     })
 }

@@ -50,6 +50,19 @@ impl Error {
             source,
         }
     }
+    /// The same error with `file` as the file of an [`Error::Input`] raised without it
+    /// (a stage that checks a value it was handed knows the field, not the study file);
+    /// other errors unchanged.
+    pub fn in_file(self, file: &str) -> Self {
+        match self {
+            Error::Input { field, reason, .. } => Error::Input {
+                file: file.to_string(),
+                field,
+                reason,
+            },
+            e => e,
+        }
+    }
     /// Bad input or usage (exit code 2), as opposed to a failure while running.
     pub fn is_input(&self) -> bool {
         matches!(self, Error::Input { .. })
@@ -58,3 +71,19 @@ impl Error {
 
 /// The library's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_file_names_the_file_of_input_errors_only() {
+        let e = Error::input("contact", "vehicle.static_load_kn", "must be positive");
+        assert_eq!(
+            e.in_file("s.toml").to_string(),
+            "s.toml: vehicle.static_load_kn: must be positive"
+        );
+        let n = Error::Numerical("singular".into()).in_file("s.toml");
+        assert_eq!(n.to_string(), "numerical: singular");
+    }
+}

@@ -3,7 +3,8 @@
 
 use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
-use railimpact::interaction::{simulate, RunSummary, SimulationInput};
+use railimpact::interaction::{simulate, RunSummary};
+use railimpact::pipeline::JobParams;
 use railimpact::study::{StudyFile, TrackConfig};
 use railimpact::track::TrackModel;
 use std::path::Path;
@@ -34,7 +35,9 @@ fn peak(s: &StudyFile) -> RunSummary {
         StationaryGreen::compute(&track, &GreenSettings::from_simulation(&s.simulation)).unwrap();
     let mg = MovingGreen::from_stationary(&sg, s.vehicle.speed_kmh / 3.6, s.vehicle.r#move.sign());
     let geometry = Crossing1d::from_config(&s.crossing, Path::new("."), "t").unwrap();
-    let input = SimulationInput::from_study(s, &mg, &geometry, "t").unwrap();
+    let input = JobParams::resolve(s, "t")
+        .and_then(|p| p.simulation_input(&mg, &geometry, "t"))
+        .unwrap();
     RunSummary::from_result(&simulate(&input).unwrap())
 }
 
@@ -105,7 +108,9 @@ fn static_start_on_the_fe_track_gives_f0_and_the_static_deflection() {
         StationaryGreen::compute(&track, &GreenSettings::from_simulation(&s.simulation)).unwrap();
     let mg = MovingGreen::from_stationary(&sg, s.vehicle.speed_kmh / 3.6, 1.0);
     let geometry = Crossing1d::from_config(&s.crossing, Path::new("."), "t").unwrap();
-    let input = SimulationInput::from_study(&s, &mg, &geometry, "t").unwrap();
+    let input = JobParams::resolve(&s, "t")
+        .and_then(|p| p.simulation_input(&mg, &geometry, "t"))
+        .unwrap();
     let r = simulate(&input).unwrap();
     let f0 = s.vehicle.static_load_kn * 1e3;
     assert!((r.force_n[0] - f0).abs() < 1e-6 * f0, "{}", r.force_n[0]);

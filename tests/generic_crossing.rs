@@ -3,8 +3,9 @@
 //! its own in the force history"): runs over the designed 3-D crossing on the FE track.
 
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
-use railimpact::interaction::{simulate, RunSummary, SimulationInput};
+use railimpact::interaction::{simulate, RunSummary};
 use railimpact::pipeline::JobCrossing;
+use railimpact::pipeline::JobParams;
 use railimpact::study::{CrossingKind, Move, StudyFile, TrackConfig};
 use railimpact::track::TrackModel;
 use std::path::Path;
@@ -47,7 +48,9 @@ fn the_largest_force_is_at_the_transition_and_the_rest_stays_near_the_static_loa
                 s.vehicle.speed_kmh = v;
                 s.vehicle.r#move = mv;
                 let mg = MovingGreen::from_stationary(&sg, v / 3.6, mv.sign());
-                let input = SimulationInput::from_study(&s, &mg, &crossing.heights, "t").unwrap();
+                let input = JobParams::resolve(&s, "t")
+                    .and_then(|p| p.simulation_input(&mg, &crossing.heights, "t"))
+                    .unwrap();
                 let r = simulate(&input).unwrap();
                 let peak = RunSummary::from_result(&r);
                 assert!(

@@ -11,6 +11,7 @@ use railimpact::green::MovingGreen;
 use railimpact::interaction::{
     section_ends, simulate, RunSummary, SimulationInput, SimulationResult,
 };
+use railimpact::pipeline::JobParams;
 use railimpact::study::{Move, StudyFile, TrackKind};
 use railimpact::wheel::RigidWheel;
 use railimpact::Error;
@@ -553,6 +554,7 @@ fn position_dependent_green_with_equal_rows_equals_the_uniform_one() {
         dx: 0.1,
         n_rows,
         rows,
+        sampled_for: None,
     };
     let geo = v_table(dir.path(), 0.012);
     let a = simulate(&input(&uniform, &geo, 100.0, Move::Trailing, 0.0, 1.6)).unwrap();
@@ -580,6 +582,7 @@ fn static_start_on_a_position_dependent_track() {
         dx: 0.125,
         n_rows,
         rows,
+        sampled_for: None,
     };
     let geo = generic(0.012);
     let inp = input(&green, &geo, 100.0, Move::Facing, 0.3, 1.0);
@@ -604,14 +607,18 @@ fn from_study_converts_units_and_checks_the_time_step() {
     study.vehicle.r#move = Move::Trailing;
     let green = lumped_green(20e-6);
     let geo = Crossing1d::from_config(&study.crossing, dir.path(), "study.toml").unwrap();
-    let inp = SimulationInput::from_study(&study, &green, &geo, "study.toml").unwrap();
+    let inp = JobParams::resolve(&study, "study.toml")
+        .and_then(|p| p.simulation_input(&green, &geo, "study.toml"))
+        .unwrap();
     assert!((inp.speed - 40.0).abs() < 1e-12);
     assert_eq!((inp.x_start, inp.x_end), (5.0, -5.0));
     assert_eq!(inp.wheel, WHEEL);
     assert!((inp.contact.linear_stiffness() / 1440e6 - 1.0).abs() < 1e-12);
     assert!((inp.contact.static_load - F0).abs() < 1e-9);
     study.simulation.time_step_us = 10.0;
-    let err = SimulationInput::from_study(&study, &green, &geo, "study.toml").unwrap_err();
+    let err = JobParams::resolve(&study, "study.toml")
+        .and_then(|p| p.simulation_input(&green, &geo, "study.toml"))
+        .unwrap_err();
     assert!(
         matches!(&err, Error::Input { file, field, .. } if file == "study.toml" && field == "simulation.time_step_us"),
         "{err}"

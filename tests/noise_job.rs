@@ -220,7 +220,7 @@ fn a_sinusoidal_force_puts_the_impact_pressure_into_its_band() {
 fn from_modes_is_the_flexible_wheel_of_the_time_loop() {
     let modes = coarse_modes();
     let s = study();
-    let rigid = rigid_wheel(&s);
+    let rigid = railimpact::wheel::RigidWheel::from_config(&s.vehicle);
     let zeta = s.vehicle.wheel_damping_ratio;
     let noise = WheelDynamics::from_modes(rigid, modes, zeta, RadiatingWheel::default()).unwrap();
     let fe = FlexibleWheel::new(rigid, modes, zeta).unwrap();

@@ -8,11 +8,10 @@ use railimpact::contact::static_solve::PerStepSolver;
 use railimpact::contact::ContactTable;
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
 use railimpact::interaction::contact_law::NormPerStep;
-use railimpact::interaction::{
-    simulate, simulate_with_law, RailForce, RunSummary, SimulationInput,
-};
+use railimpact::interaction::{simulate, simulate_with_law, RailForce, RunSummary};
 use railimpact::pipeline::crossing::table_settings;
 use railimpact::pipeline::JobCrossing;
+use railimpact::pipeline::JobParams;
 use railimpact::study::{ContactModel, CrossingKind, Move, StudyFile, TrackKind};
 use railimpact::track::TrackModel;
 use std::path::Path;
@@ -49,7 +48,9 @@ fn table_and_per_step_norm_agree_and_the_start_is_static() {
         let mut f = s.clone();
         f.vehicle.r#move = mv;
         let mg = MovingGreen::from_stationary(&sg, f.vehicle.speed_kmh / 3.6, mv.sign());
-        let mut input = SimulationInput::from_study(&f, &mg, &crossing.heights, "t").unwrap();
+        let mut input = JobParams::resolve(&f, "t")
+            .and_then(|p| p.simulation_input(&mg, &crossing.heights, "t"))
+            .unwrap();
         let hertz = simulate(&input).unwrap();
         input.rails = Some(&table as &dyn RailForce);
         let tab = simulate(&input).unwrap();

@@ -10,7 +10,8 @@
 
 use railimpact::geometry::crossing::Crossing1d;
 use railimpact::green::{GreenSettings, MovingGreen, StationaryGreen};
-use railimpact::interaction::{simulate, RunSummary, SimulationInput};
+use railimpact::interaction::{simulate, RunSummary};
+use railimpact::pipeline::JobParams;
 use railimpact::study::{Move, StudyFile, TrackConfig, TrackKind};
 use railimpact::track::TrackModel;
 use std::path::Path;
@@ -26,7 +27,9 @@ fn green(s: &StudyFile) -> StationaryGreen {
 fn run_on(sg: &StationaryGreen, s: &StudyFile) -> railimpact::interaction::SimulationResult {
     let mg = MovingGreen::from_stationary(sg, s.vehicle.speed_kmh / 3.6, s.vehicle.r#move.sign());
     let geometry = Crossing1d::from_config(&s.crossing, Path::new("."), "t").unwrap();
-    let input = SimulationInput::from_study(s, &mg, &geometry, "t").unwrap();
+    let input = JobParams::resolve(s, "t")
+        .and_then(|p| p.simulation_input(&mg, &geometry, "t"))
+        .unwrap();
     simulate(&input).unwrap()
 }
 

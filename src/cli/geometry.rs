@@ -52,10 +52,7 @@ pub fn trajectory(a: TrajectoryArgs) -> anyhow::Result<i32> {
         f.crossing.dip_angle_mrad = d;
     }
     let crossing = JobCrossing::from_study(&f, &loaded.dir, &origin)?;
-    let hertz = HertzContact::from_linear_stiffness(
-        f.vehicle.static_load_kn * 1e3,
-        f.contact.hertz_stiffness_kn_per_mm * 1e6,
-    )?;
+    let hertz = HertzContact::from_config(&f.vehicle, &f.contact, &origin)?;
     // Over the crossing: the rows where the geometry varies, ±0.3 m.
     let h = &crossing.heights;
     let (lo, hi) = match f.crossing.kind {

@@ -12,6 +12,7 @@
 //! Reference case: F0 = 100 kN, k_H = 1440 kN/mm → δ0 = 104.2 µm,
 //! C_H = 9.41·10¹⁰ N/m^{3/2}.
 
+use crate::study::{ContactConfig, VehicleConfig};
 use crate::{Error, Result};
 
 /// A Hertz spring `F = C_H·max(δ, 0)^{3/2}`, remembering the static load it was tuned at.
@@ -45,6 +46,13 @@ impl HertzContact {
             c_h: static_load / delta0.powf(1.5),
             static_load,
         })
+    }
+
+    /// The Hertz law of a study: F0 = `vehicle.static_load_kn` and k_H =
+    /// `contact.hertz_stiffness_kn_per_mm` in SI, errors naming `file` and the field.
+    pub fn from_config(v: &VehicleConfig, c: &ContactConfig, file: &str) -> Result<Self> {
+        Self::from_linear_stiffness(v.static_load_kn * 1e3, c.hertz_stiffness_kn_per_mm * 1e6)
+            .map_err(|e| e.in_file(file))
     }
 
     /// Contact force F(δ) (N).

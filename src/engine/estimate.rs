@@ -27,6 +27,7 @@
 use std::collections::HashSet;
 
 use crate::green::GreenSettings;
+use crate::interaction::Motion;
 use crate::study::{StudyFile, TrackKind};
 
 /// Jobs with more time steps are refused.
@@ -57,7 +58,7 @@ pub fn job_size(f: &StudyFile) -> JobSize {
     let n = fit(s.period_s / dt);
     let nf = fit((s.cutoff_hz * s.period_s).floor() + 1.0).min(n / 2 + 1);
     let causal = 3 * n / 4;
-    let speed = f.vehicle.speed_kmh / 3.6;
+    let speed = Motion::from_config(&f.vehicle, &f.simulation).speed_m_per_s;
     let steps = fit(f.simulation.section_length_m / (speed * dt)) + 1;
     let t = &f.track;
     let (dofs, exc, set_samples, lu) = match t.kind {

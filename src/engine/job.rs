@@ -11,13 +11,11 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::contact::static_solve::PerStepSolver;
-use crate::green::MovingGreen;
 use crate::interaction::contact_law::NormPerStep;
-use crate::interaction::{
-    simulate, simulate_with_law, RailForce, RunSummary, SimulationInput, SimulationResult,
-};
+use crate::interaction::{simulate, simulate_with_law, RailForce, RunSummary, SimulationResult};
 use crate::pipeline::artifacts::Artifacts;
 use crate::pipeline::JobCrossing;
+use crate::pipeline::JobParams;
 use crate::store::{ExtraColumn, ExtraValue, ForceRows, JobStatus, RunRow, SpectrumRow, ValueType};
 use crate::study::grid::SHORTHANDS;
 use crate::study::ContactModel;
@@ -101,10 +99,11 @@ fn simulate_job(
             &own
         }
     };
-    let speed = f.vehicle.speed_kmh / 3.6;
-    let moving = MovingGreen::from_stationary(&a.green, speed, f.vehicle.r#move.sign());
-    let mut input =
-        SimulationInput::from_study(f, &moving, &crossing.heights, &origin).map_err(text)?;
+    let params = JobParams::resolve(f, &origin).map_err(text)?;
+    let moving = params.moving_green(&a.green);
+    let mut input = params
+        .simulation_input(&moving, &crossing.heights, &origin)
+        .map_err(text)?;
     input.flexible = a.wheel.as_ref();
     input.rails = a.table.as_deref().map(|t| t as &dyn RailForce);
     let result = if f.contact.model == ContactModel::Norm && f.contact.per_step {
@@ -121,11 +120,14 @@ fn simulate_job(
     };
     let summary = RunSummary::from_result(&result);
     check_finite(&summary, &result)?;
-    let k_h = f.contact.hertz_stiffness_kn_per_mm * 1e6;
+    let k_h = params.hertz_stiffness_n_per_m;
     let noise = |e: crate::Error| format!("noise: {e}");
     let (spectra, impact_dba, rolling_dba) = if a.noise.radiates() {
         let impact = a.noise.impact(&result, k_h).map_err(noise)?;
-        let rolling = a.noise.rolling(speed).map_err(noise)?;
+        let rolling = a
+            .noise
+            .rolling(params.motion.speed_m_per_s)
+            .map_err(noise)?;
         let rows = crate::noise::job::spectra_rows(&impact, Some(&rolling));
         (rows, Some(impact.overall_dba), Some(rolling.overall_dba))
     } else {

@@ -38,7 +38,7 @@ pub use crossing::{
     MeasuredCrossingParams, RailSections,
 };
 pub use profile::{
-    fit_circle, load_profile, load_profile_as, Circle, Interp, Profile, ProfileKind, UniformZ,
+    fit_circle, load_profile, load_profile_as, Circle, Interp, Profile, ProfileKind,
 };
 pub use slices::{load_slices, SlicesProfile};
 pub use touch::{crossing_1d, rigid_touch, RigidTouch};

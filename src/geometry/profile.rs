@@ -266,20 +266,6 @@ impl Profile {
         }
     }
 
-    /// z sampled on the uniform grid y_k = y_min + k·dy over the profile's y range (the
-    /// fast path for contact grids).
-    pub fn sample_y(&self, dy: f64, interp: Interp) -> UniformZ {
-        let (y0, y1) = self.y_range();
-        let n = ((y1 - y0) / dy).floor() as usize + 1;
-        let z = (0..n)
-            .map(|k| {
-                self.z_interp(y0 + k as f64 * dy, interp)
-                    .unwrap_or(f64::NAN)
-            })
-            .collect();
-        UniformZ { y0, dy, z }
-    }
-
     /// Rotated by `angle` (rad) about the origin, counter-clockwise in the (y, z) plane:
     /// a positive angle raises the field side. A rail inclined 1:40 towards the track
     /// centre is `rotated((1.0/40.0).atan())`.
@@ -345,35 +331,6 @@ impl Profile {
                 (q.0 - w[0].0 - t * dy).hypot(q.1 - w[0].1 - t * dz)
             })
             .fold(f64::INFINITY, f64::min)
-    }
-}
-
-/// z on a uniform y grid: z\[k\] at y0 + k·dy, NaN where the profile is undefined.
-#[derive(Debug, Clone, PartialEq)]
-pub struct UniformZ {
-    pub y0: f64,
-    pub dy: f64,
-    pub z: Vec<f64>,
-}
-
-impl UniformZ {
-    /// Linear interpolation on the grid; `None` outside it or next to an undefined value.
-    pub fn z_at(&self, y: f64) -> Option<f64> {
-        if self.z.is_empty() {
-            return None;
-        }
-        let u = (y - self.y0) / self.dy;
-        if u.is_nan() || u < 0.0 || u > (self.z.len() - 1) as f64 {
-            return None;
-        }
-        let k = (u.floor() as usize).min(self.z.len().saturating_sub(2));
-        let t = u - k as f64;
-        let z = if self.z.len() == 1 {
-            self.z[0]
-        } else {
-            self.z[k] + t * (self.z[k + 1] - self.z[k])
-        };
-        z.is_finite().then_some(z)
     }
 }
 

@@ -6,7 +6,7 @@ mod codec;
 pub mod moving;
 pub mod stationary;
 
-pub use moving::MovingGreen;
+pub use moving::{MovingGreen, Sampling};
 pub use stationary::{GreenInfo, GreenSettings, StationaryGreen, GREEN_FORMAT_VERSION};
 
 use crate::cache::{Cache, CacheKey, Outcome};

@@ -30,6 +30,19 @@ pub struct MovingGreen {
     pub n_rows: usize,
     /// `rows[e * n_lags + m] = G(x0 + e·dx, m)` in m/N.
     pub rows: Vec<f64>,
+    /// The speed and direction the rows were sampled for; `None` when they hold for every
+    /// speed and direction (a track that is the same everywhere). The time loop refuses a
+    /// run at another speed or in the other direction.
+    pub sampled_for: Option<Sampling>,
+}
+
+/// The path a [`MovingGreen`] was sampled along.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampling {
+    /// Speed V (m/s, > 0).
+    pub speed_m_per_s: f64,
+    /// Direction: +1 towards +x (facing), −1 towards −x (trailing).
+    pub sign: f64,
 }
 
 impl MovingGreen {
@@ -66,6 +79,7 @@ impl MovingGreen {
             dx: 1.0,
             n_rows: 1,
             rows: row,
+            sampled_for: None,
         }
     }
 
@@ -119,6 +133,10 @@ impl MovingGreen {
             dx: sg.dx,
             n_rows: sg.n_exc,
             rows,
+            sampled_for: Some(Sampling {
+                speed_m_per_s: speed,
+                sign,
+            }),
         }
     }
 }

@@ -206,6 +206,7 @@ mod tests {
             dx: 0.05,
             n_rows,
             rows,
+            sampled_for: None,
         }
     }
 

@@ -29,5 +29,5 @@ pub use contact_law::{
 };
 pub use summary::RunSummary;
 pub use time_loop::{
-    section_ends, simulate, simulate_with_law, LoopInfo, SimulationInput, SimulationResult,
+    section_ends, simulate, simulate_with_law, LoopInfo, Motion, SimulationInput, SimulationResult,
 };

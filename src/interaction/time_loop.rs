@@ -62,7 +62,7 @@
 //! included).
 
 use crate::green::MovingGreen;
-use crate::study::{Move, StudyFile};
+use crate::study::{Move, SimulationConfig, VehicleConfig};
 use crate::{Error, Result};
 
 use super::contact_law::{
@@ -129,64 +129,100 @@ pub fn section_ends(center: f64, length: f64, mv: Move) -> (f64, f64) {
     (center - h, center + h)
 }
 
+/// The wheel's run in SI, resolved once per job: speed and direction, the section it runs
+/// over, the time step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Speed V (m/s).
+    pub speed_m_per_s: f64,
+    pub r#move: Move,
+    /// Where the wheel starts and stops (m from the TCP), [`section_ends`].
+    pub x_start_m: f64,
+    pub x_end_m: f64,
+    /// Time step Δt (s).
+    pub dt_s: f64,
+}
+
+impl Motion {
+    /// The run of a study's `[vehicle]` and `[simulation]` tables: V = `speed_kmh`/3.6,
+    /// Δt = `time_step_us`·10⁻⁶, the section of `section_length_m` centred on
+    /// `section_center_m` in the direction of `move`.
+    pub fn from_config(v: &VehicleConfig, s: &SimulationConfig) -> Self {
+        let (x_start_m, x_end_m) = section_ends(s.section_center_m, s.section_length_m, v.r#move);
+        Self {
+            speed_m_per_s: v.speed_kmh / 3.6,
+            r#move: v.r#move,
+            x_start_m,
+            x_end_m,
+            dt_s: s.time_step_us * 1e-6,
+        }
+    }
+}
+
 impl<'a> SimulationInput<'a> {
-    /// The run of one resolved job of a study (every grid value already applied), with the
-    /// rigid wheel and the Hertz contact; the caller sets [`Self::flexible`] and
-    /// [`Self::rails`] for the other models. `origin` names the study file in errors.
-    pub fn from_study(
-        study: &StudyFile,
+    /// The run of one job with the rigid wheel and the Hertz contact; the caller sets
+    /// [`Self::flexible`] and [`Self::rails`] for the other models. Refuses a moving
+    /// Green's function sampled at another time step, speed or direction; errors name
+    /// `file`.
+    pub fn new(
         green: &'a MovingGreen,
         geometry: &'a dyn RailHeights,
-        origin: &str,
+        wheel: RigidWheel,
+        contact: HertzContact,
+        motion: &Motion,
+        file: &str,
     ) -> Result<Self> {
-        let v = &study.vehicle;
-        let s = &study.simulation;
-        let f0 = v.static_load_kn * 1e3;
-        let contact =
-            HertzContact::from_linear_stiffness(f0, study.contact.hertz_stiffness_kn_per_mm * 1e6)
-                .map_err(|e| rename_file(e, origin))?;
-        let wheel = RigidWheel {
-            mass: v.unsprung_mass_kg,
-            stiffness: v.primary_stiffness_mn_per_m * 1e6,
-            damping: v.primary_damping_kns_per_m * 1e3,
-        };
-        let dt = s.time_step_us * 1e-6;
+        let dt = motion.dt_s;
         if (green.dt - dt).abs() > 1e-9 * dt {
             return Err(Error::input(
-                origin,
+                file,
                 "simulation.time_step_us",
                 format!(
                     "the moving Green's function was sampled at {} µs, the study asks for {} µs",
                     green.dt * 1e6,
-                    s.time_step_us
+                    dt * 1e6
                 ),
             ));
         }
-        let (x_start, x_end) = section_ends(s.section_center_m, s.section_length_m, v.r#move);
-        Ok(Self {
+        let input = Self {
             green,
             wheel,
             flexible: None,
             contact,
             rails: None,
             geometry,
-            speed: v.speed_kmh / 3.6,
-            r#move: v.r#move,
-            x_start,
-            x_end,
+            speed: motion.speed_m_per_s,
+            r#move: motion.r#move,
+            x_start: motion.x_start_m,
+            x_end: motion.x_end_m,
             dt,
-        })
+        };
+        input.check_sampling().map_err(|e| e.in_file(file))?;
+        Ok(input)
     }
-}
 
-fn rename_file(e: Error, origin: &str) -> Error {
-    match e {
-        Error::Input { field, reason, .. } => Error::Input {
-            file: origin.to_string(),
-            field,
-            reason,
-        },
-        e => e,
+    /// The moving Green's function holds for this run's speed and direction
+    /// ([`MovingGreen::sampled_for`]).
+    fn check_sampling(&self) -> Result<()> {
+        let Some(s) = self.green.sampled_for else {
+            return Ok(());
+        };
+        let sign = self.r#move.sign();
+        if (s.speed_m_per_s - self.speed).abs() <= 1e-12 * self.speed.abs() && s.sign == sign {
+            return Ok(());
+        }
+        let dir = |x: f64| if x > 0.0 { "facing" } else { "trailing" };
+        Err(Error::input(
+            "simulation input",
+            "vehicle.speed_kmh",
+            format!(
+                "the moving Green's function was sampled for {} km/h {}, the run is at {} km/h {}",
+                s.speed_m_per_s * 3.6,
+                dir(s.sign),
+                self.speed * 3.6,
+                dir(sign)
+            ),
+        ))
     }
 }
 
@@ -269,6 +305,7 @@ pub fn simulate_with_law(
             format!("must be positive, found {v} m/s"),
         );
     }
+    input.check_sampling()?;
     let sign = input.r#move.sign();
     let length = (input.x_end - input.x_start) * sign;
     if !(length.is_finite() && length > 0.0) {

@@ -251,16 +251,6 @@ pub struct NoisePrep {
     origin: String,
 }
 
-/// The rigid wheel of a study's `[vehicle]` (SI), as the time loop builds it.
-pub fn rigid_wheel(study: &StudyFile) -> RigidWheel {
-    let v = &study.vehicle;
-    RigidWheel {
-        mass: v.unsprung_mass_kg,
-        stiffness: v.primary_stiffness_mn_per_m * 1e6,
-        damping: v.primary_damping_kns_per_m * 1e3,
-    }
-}
-
 /// The wheel of a job for the noise stage: `vehicle.wheel = "rigid"` is
 /// [`WheelDynamics::rigid`]; `"flexible"` needs the modal model (`crate::wheel::load_or_build`)
 /// and uses `vehicle.wheel_damping_ratio`. Radiation geometry from `[noise]`.
@@ -270,25 +260,18 @@ pub fn job_wheel(
     origin: &str,
 ) -> Result<WheelDynamics> {
     let geometry = study.noise.setup(origin)?.wheel;
-    let rigid = rigid_wheel(study);
+    let rigid = RigidWheel::from_config(&study.vehicle);
     match (study.vehicle.wheel, modes) {
         (WheelModel::Rigid, _) => Ok(WheelDynamics::rigid(rigid, geometry)),
         (WheelModel::Flexible, Some(m)) => {
             WheelDynamics::from_modes(rigid, m, study.vehicle.wheel_damping_ratio, geometry)
-                .map_err(|e| rename_file(e, origin))
+                .map_err(|e| e.in_file(origin))
         }
         (WheelModel::Flexible, None) => Err(Error::input(
             origin,
             "vehicle.wheel",
             "the flexible wheel's noise needs its modal model",
         )),
-    }
-}
-
-fn rename_file(e: Error, origin: &str) -> Error {
-    match e {
-        Error::Input { field, reason, .. } => Error::input(origin, field, reason),
-        e => e,
     }
 }
 
@@ -520,7 +503,7 @@ impl NoisePrep {
             return Err(self.not_radiating());
         };
         rolling_noise_from_transfer(t, speed_m_s, &self.roughness, &self.setup)
-            .map_err(|e| rename_file(e, &self.origin))
+            .map_err(|e| e.in_file(&self.origin))
     }
 }
 

@@ -48,8 +48,8 @@ pub use decay::{ContinuousTrack, TrackPoint, TrackResponse};
 pub use impact::{impact_noise, ImpactInputs, ImpactNoise};
 pub use iso3095::{RoughnessSpectrum, ISO3095_LIMIT_DB, ISO3095_WAVELENGTHS_CM};
 pub use job::{
-    excitation_rows, job_wheel, rigid_wheel, rolling_columns, rolling_summary, rolling_table,
-    spectra_rows, ImpactExcitation, NoisePrep, RollingRow, RollingSummary,
+    excitation_rows, job_wheel, rolling_columns, rolling_summary, rolling_table, spectra_rows,
+    ImpactExcitation, NoisePrep, RollingRow, RollingSummary,
 };
 pub use radiation::ModeKind;
 pub use rolling::{

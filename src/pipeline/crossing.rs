@@ -170,14 +170,6 @@ impl Base {
     }
 }
 
-/// The Hertz law of the study (F0, k_H): the trajectory's and the tuning's contact.
-fn study_hertz(study: &StudyFile) -> Result<HertzContact> {
-    HertzContact::from_linear_stiffness(
-        study.vehicle.static_load_kn * 1e3,
-        study.contact.hertz_stiffness_kn_per_mm * 1e6,
-    )
-}
-
 impl JobCrossing {
     /// The crossing of a resolved job (`dir` = the study's folder, `origin` its file).
     pub fn from_study(study: &StudyFile, dir: &Path, origin: &str) -> Result<Self> {
@@ -202,7 +194,7 @@ impl JobCrossing {
     fn from_base(study: &StudyFile, base: &Base, wheel: Profile, origin: &str) -> Result<Self> {
         let v = &study.vehicle;
         let (r0, shift) = (v.wheel_radius_mm * 1e-3, v.lateral_shift_mm * 1e-3);
-        let hertz = study_hertz(study)?;
+        let hertz = HertzContact::from_config(&study.vehicle, &study.contact, origin)?;
         let (surface, dip, design): (Arc<dyn CrossingSurface>, _, _) = match base {
             Base::Generic(g) => {
                 let (g, dip) = design_generic(

@@ -6,11 +6,14 @@
 //!   dip estimate, cached as one entry;
 //! - [`artifacts`]: what the jobs of a group share (the stationary Green's set, the flexible
 //!   wheel's modes, the crossing, the NORM contact table, the noise stage's
-//!   speed-independent part), obtained once per group.
+//!   speed-independent part), obtained once per group;
+//! - [`params`]: a job's parameters in SI, resolved once ([`JobParams`]).
 //!
 //! It may import every stage (study … noise) but not the engine, the store or the plots.
 
 pub mod artifacts;
 pub mod crossing;
+pub mod params;
 
 pub use crossing::JobCrossing;
+pub use params::JobParams;

@@ -50,16 +50,6 @@ pub struct CrossingGeometry {
     pub static_load_n: f64,
 }
 
-/// The Hertz law of a study: C_H from F0 = `vehicle.static_load_kn` and
-/// k_H = `contact.hertz_stiffness_kn_per_mm`.
-pub fn hertz(f: &StudyFile) -> Result<HertzContact, String> {
-    HertzContact::from_linear_stiffness(
-        f.vehicle.static_load_kn * 1e3,
-        f.contact.hertz_stiffness_kn_per_mm * 1e6,
-    )
-    .map_err(|e| e.to_string())
-}
-
 /// Rows x0, x0 + dx, … up to x1.
 fn rows_between(x0: f64, x1: f64, dx: f64) -> Vec<f64> {
     let n = ((x1 - x0) / dx).round().max(1.0) as usize;
@@ -96,8 +86,8 @@ pub fn build(
     origin: &str,
     cache: Option<&Cache>,
 ) -> Result<CrossingGeometry, String> {
-    let contact = hertz(f)?;
     let text = |e: crate::Error| e.to_string();
+    let contact = HertzContact::from_config(&f.vehicle, &f.contact, origin).map_err(text)?;
     let jc = match cache {
         Some(c) => {
             JobCrossing::load_or_build(c, f, dir, origin)

@@ -83,11 +83,6 @@ impl SpectraTable {
         Ok(SpectraTable { jobs })
     }
 
-    /// A table from rows by job (tests, in-memory use).
-    pub fn from_rows(jobs: HashMap<String, Vec<SpectrumRow>>) -> Self {
-        SpectraTable { jobs }
-    }
-
     /// The (band centre Hz, level dB) pairs of `quantity` for `job_id`, by band; empty when
     /// the job has none. Non-finite levels are kept (the figures skip them).
     pub fn levels(&self, job_id: &str, quantity: &str) -> Vec<(f64, f64)> {

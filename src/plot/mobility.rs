@@ -6,7 +6,7 @@
 //!   grid of [`TRACK_POINTS_PER_DECADE`] points per decade (FE track: one banded solve per
 //!   frequency, a few ms each; the lumped track in closed form);
 //! - the rigid wheel on its primary suspension, α = 1/(k − ω²m + jωc)
-//!   ([`crate::wheel::rigid_from_study`]);
+//!   ([`crate::wheel::RigidWheel::from_config`]);
 //! - the flexible wheel (rigid body plus the axisymmetric FE modes,
 //!   [`crate::wheel::flexible_from_study`], [`crate::wheel::mobility_table`]), drawn only when
 //!   its modal model is already in the cache (a run with `wheel = "flexible"` or
@@ -31,8 +31,8 @@ use crate::cache::{Cache, CacheKey};
 use crate::study::StudyFile;
 use crate::track::TrackModel;
 use crate::wheel::{
-    cache_inputs, flexible_from_study, mobility_table, rigid_from_study, section_from_study,
-    CACHE_KIND, WHEEL_FORMAT_VERSION,
+    cache_inputs, flexible_from_study, mobility_table, section_from_study, RigidWheel, CACHE_KIND,
+    WHEEL_FORMAT_VERSION,
 };
 
 /// Name in the list of figures not drawn.
@@ -77,7 +77,7 @@ pub fn track_mobility(
 
 /// Rigid-wheel mobility jω/(k − ω²m + jωc) of `f` at `freqs_hz` (m/(N·s)).
 pub fn rigid_wheel_mobility(f: &StudyFile, freqs_hz: &[f64]) -> Vec<C64> {
-    let w = rigid_from_study(&f.vehicle);
+    let w = RigidWheel::from_config(&f.vehicle);
     freqs_hz
         .iter()
         .map(|&fr| {

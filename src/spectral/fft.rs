@@ -101,11 +101,6 @@ impl Spectrum {
         ((f - 0.5 * df).max(0.0), (f + 0.5 * df).min(nyquist))
     }
 
-    /// One-sided energy spectral density $G_k = 2|X_k|^2$ (units²·s/Hz).
-    pub fn energy_density(&self) -> Vec<f64> {
-        self.values.iter().map(|v| 2.0 * v.norm_sqr()).collect()
-    }
-
     /// One-sided amplitude spectrum $A_k$ (units): the amplitude of a tone on bin k.
     pub fn amplitude(&self) -> Vec<f64> {
         let t = self.duration_s();

@@ -258,11 +258,6 @@ impl FeTrack {
         self.k.n
     }
 
-    /// Half-bandwidth of the matrices.
-    pub fn bandwidth(&self) -> usize {
-        self.k.kl
-    }
-
     /// The rail node nearest x (clamped ends excluded).
     pub fn nearest_node(&self, x: f64) -> usize {
         let i = ((x - self.nodes_x[0]) / self.element_length).round();
@@ -286,11 +281,6 @@ impl FeTrack {
     /// The static stiffness matrix K (for tests and the static compliance).
     pub fn stiffness_matrix(&self) -> &BandMatrix<f64> {
         &self.k
-    }
-
-    /// The mass matrix M.
-    pub fn mass_matrix(&self) -> &BandMatrix<f64> {
-        &self.m
     }
 
     /// Total rail mass of the model (kg), from the mass matrix's rigid translation.

@@ -114,15 +114,6 @@ pub fn section_from_study(
     Ok((section, settings))
 }
 
-/// The rigid wheel of a study's `[vehicle]` table (SI).
-pub fn rigid_from_study(v: &crate::study::VehicleConfig) -> crate::wheel::RigidWheel {
-    crate::wheel::RigidWheel {
-        mass: v.unsprung_mass_kg,
-        stiffness: v.primary_stiffness_mn_per_m * 1e6,
-        damping: v.primary_damping_kns_per_m * 1e3,
-    }
-}
-
 /// The flexible wheel of a study: its modal model from the cache (or computed and stored)
 /// on the study's rigid body, with `vehicle.wheel_damping_ratio`.
 pub fn flexible_from_study(
@@ -133,6 +124,6 @@ pub fn flexible_from_study(
 ) -> Result<(FlexibleWheel, Arc<WheelModes>, Outcome)> {
     let (section, settings) = section_from_study(v, study_dir, origin)?;
     let (modes, outcome) = load_or_build(cache, &section, &settings, origin)?;
-    let wheel = FlexibleWheel::new(rigid_from_study(v), &modes, v.wheel_damping_ratio)?;
+    let wheel = FlexibleWheel::new(RigidWheel::from_config(v), &modes, v.wheel_damping_ratio)?;
     Ok((wheel, modes, outcome))
 }

@@ -34,6 +34,7 @@
 
 use num_complex::Complex64;
 
+use crate::study::VehicleConfig;
 use crate::{Error, Result};
 
 /// Physical parameters of the rigid wheel (SI).
@@ -48,6 +49,16 @@ pub struct RigidWheel {
 }
 
 impl RigidWheel {
+    /// The rigid wheel of a study's `[vehicle]` table in SI: m_w = `unsprung_mass_kg`,
+    /// k_ps = `primary_stiffness_mn_per_m`·10⁶, c_ps = `primary_damping_kns_per_m`·10³.
+    pub fn from_config(v: &VehicleConfig) -> Self {
+        Self {
+            mass: v.unsprung_mass_kg,
+            stiffness: v.primary_stiffness_mn_per_m * 1e6,
+            damping: v.primary_damping_kns_per_m * 1e3,
+        }
+    }
+
     /// Vertical receptance at the contact, upward displacement per upward force:
     /// 1 / (k_ps + jω c_ps − ω² m_w) (m/N).
     pub fn receptance(&self, omega: f64) -> Complex64 {

@@ -235,14 +235,7 @@ impl Crossing1d {
                 ramp_length: GENERIC_RAMP_LENGTH_M,
                 vertical_curve: c.vertical_curve_m,
             })
-            .map_err(|e| match e {
-                Error::Input { field, reason, .. } => Error::Input {
-                    file: origin_file.to_string(),
-                    field,
-                    reason,
-                },
-                e => e,
-            }),
+            .map_err(|e| e.in_file(origin_file)),
         }
     }
 }

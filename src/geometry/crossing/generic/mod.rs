@@ -263,13 +263,6 @@ impl GenericCrossing {
         )
     }
 
-    /// The nose width between the gauge lines at x (m), w = x/N; `None` before the tip
-    /// station.
-    pub fn nose_width(&self, x: f64) -> Option<f64> {
-        let first = self.first_nose_station_x();
-        (x >= first).then(|| x / self.params.angle_1_in)
-    }
-
     /// Position of the first station carrying the nose (m): x_tip rounded up to the grid.
     pub fn first_nose_station_x(&self) -> f64 {
         (self.params.nose_tip_x_m / SECTION_SPACING_M - 1e-9).ceil() * SECTION_SPACING_M
