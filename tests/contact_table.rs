@@ -6,7 +6,7 @@
 //! size of the wing–nose elastic interaction the per-rail tables leave out.
 
 use railimpact::cache::{Cache, Outcome};
-use railimpact::contact::geometry::{ContactGeometry, GeometrySettings};
+use railimpact::contact::gap::{ContactGeometry, GeometrySettings};
 use railimpact::contact::table::{self, ContactTable, TableSettings};
 use railimpact::contact::{
     hertz_ellipse, solve_static, ElasticPair, NormParams, PerStepSolver, Prescribed, StaticRequest,

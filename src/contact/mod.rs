@@ -10,9 +10,9 @@
 //! - `cg`: the bound-constrained conjugate gradient (Polonsky & Keer, Wear 1999);
 //! - [`hertz_ref`]: the Hertz ellipse by elliptic integrals (Johnson 1985), for the tests;
 //! - [`summary`]: force, area, peak pressure and centroid of each patch;
-//! - [`geometry`]: the undeformed gap between the wheel (a body of revolution) and the
-//!   rails of a [`crate::geometry::crossing::CrossingSurface`] on potential-contact grids
-//!   ([`ContactGeometry`]);
+//! - [`gap`]: the undeformed gap between the wheel (a body of revolution) and the rails of
+//!   a [`crate::geometry::crossing::CrossingSurface`] on potential-contact grids
+//!   ([`ContactGeometry`], [`GeometrySettings`], [`GapField`], [`ContactProblem`]);
 //! - [`table`]: the per-rail contact tables T_k(x, δ_k), cached ([`ContactTable`],
 //!   [`TableSettings`], [`table::load_or_build`]);
 //! - [`static_solve`]: NORM at one position with both rails, per time step
@@ -24,7 +24,7 @@
 
 mod cg;
 mod dcfft;
-pub mod geometry;
+pub mod gap;
 pub mod halfspace;
 pub mod hertz_ref;
 pub mod norm;
@@ -34,9 +34,7 @@ pub mod table;
 pub mod uniform;
 
 pub use dcfft::{padded_len, Workspace};
-pub use geometry::{
-    ContactGeometry, ContactProblem, GapField, GeometrySettings, PatchGrid, RailLoad,
-};
+pub use gap::{ContactGeometry, ContactProblem, GapField, GeometrySettings, PatchGrid, RailLoad};
 pub use halfspace::{love_rectangle, ElasticPair, GridSpec, InfluenceGrid};
 pub use hertz_ref::{elliptic_ke, hertz_ellipse, HertzEllipse};
 pub use norm::{

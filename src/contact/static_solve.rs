@@ -5,7 +5,7 @@
 //! Both rails are in one problem ([`ContactGeometry::problem`] with both included): the gap
 //! zero is the envelope's rigid first touch Z_env = max_k Z_k(x), the approach
 //! δ_env = Z_env − Z; every region of potential contact gets its grid, regions closer than
-//! the merge distance share one (module docs of [`super::geometry`]).
+//! the merge distance share one (module docs of [`super::gap`]).
 //!
 //! **Stiffness.** The time loop's Newton iteration needs dF/dδ_env: a backward difference
 //! (F(δ) − F(δ − ε))/ε with ε = 10⁻³ (δ − δ_c) (δ_c the onset), solved on the same grids
@@ -18,7 +18,7 @@
 //! pressures by lattice point (the lattices are fixed to the touching points, so they move
 //! with the contact).
 
-use super::geometry::{ContactGeometry, GapField, LatticePressure, RailLoad};
+use super::gap::{ContactGeometry, GapField, LatticePressure, RailLoad};
 use super::halfspace::ElasticPair;
 use super::norm::{NormInfo, NormParams, Prescribed};
 use super::summary::regions;

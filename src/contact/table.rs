@@ -11,7 +11,7 @@
 //! with one rail included, gap zero at its own Z_k): the elastic interaction between wing
 //! rail and nose is left out. Separated by the flangeway they are ≥ 20 mm apart, where it
 //! changes a patch's force by about −k₂F₁/(π E* d) (a few per cent while both are loaded,
-//! see [`super::geometry`]); `contact.per_step = true` solves both rails together at every
+//! see [`super::gap`]); `contact.per_step = true` solves both rails together at every
 //! step and keeps it whenever their grids are merged. Patches of one rail (a slices file's
 //! nose and wing in one section) are solved together, interaction included.
 //!
@@ -46,7 +46,7 @@
 //! warm starts along δ within a position. Storage: little-endian, f64, versioned
 //! ([`TABLE_FORMAT_VERSION`]).
 
-use super::geometry::{ContactGeometry, GeometrySettings, RailLoad};
+use super::gap::{ContactGeometry, GeometrySettings, RailLoad};
 use super::halfspace::ElasticPair;
 use super::hertz_ref::hertz_ellipse;
 use super::norm::{NormParams, Prescribed};
@@ -472,7 +472,7 @@ fn build_rail(
     push(onset, &start, &mut cols);
     // Each node on its own grid, cut from the same gap field: the discrete solution at δ_i
     // is the same on any grid holding {h < δ_i} plus a ring, and smaller grids are cheaper.
-    let mut warm: Option<super::geometry::LatticePressure> = None;
+    let mut warm: Option<super::gap::LatticePressure> = None;
     for i in 1..n {
         let delta = node(i);
         let p = geom.problem_from(&field, delta * (1.0 + 1e-9))?;
