@@ -1,7 +1,8 @@
-//! The noise stage per job (src/noise/job.rs): the prep of the default study, a sinusoidal
-//! force record's energy in its band, the tabulated impact chain against the library's
-//! `impact_noise`, rigid vs flexible equivalent roughness, the spectra rows, rolling noise
-//! against speed (≈ 30 lg V), and the input errors of `noise.roughness` and the lumped track.
+//! The noise stage per job (src/noise/job.rs, its rows src/noise/rows.rs): the prep of the
+//! default study, a sinusoidal force record's energy in its band, the tabulated impact
+//! chain against the library's `impact_noise`, rigid vs flexible equivalent roughness, the
+//! spectra rows, rolling noise against speed (≈ 30 lg V), and the input errors of
+//! `noise.roughness` and the lumped track.
 
 use num_complex::Complex64 as C64;
 use railimpact::interaction::SimulationResult;

@@ -9,8 +9,7 @@
 
 use clap::Args;
 use railimpact::cache::Cache;
-use railimpact::noise::job::{job_wheel, rolling_columns, rolling_summary, rolling_table};
-use railimpact::noise::NoisePrep;
+use railimpact::noise::{job_wheel, rolling_columns, rolling_summary, rolling_table, NoisePrep};
 use railimpact::store::{write_csv, write_table};
 use railimpact::study::{self, WheelModel};
 use railimpact::track::TrackModel;

@@ -41,14 +41,10 @@
 //! track) and computed by [`NoisePrep::excitation`]; [`NoisePrep::impact`] and
 //! [`NoisePrep::rolling`] return an input error naming `track.kind`
 //! ([`NoisePrep::radiates`] tells the engine beforehand, so it can leave the noise columns
-//! null and store [`excitation_rows`] only).
+//! null and store [`excitation_rows`](super::rows::excitation_rows) only).
 //!
-//! **Tables** ([`spectra_rows`]): `spectra.parquet` quantities [`CONTACT_FORCE`] ("1 N"),
-//! [`EQUIVALENT_ROUGHNESS`] ("1 um"), [`IMPACT_PRESSURE`] and [`IMPACT_PRESSURE_A`],
-//! [`ROLLING_PRESSURE`] and [`ROLLING_PRESSURE_A`] ("20 uPa"), one row per band (nominal
-//! centre); `runs.impact_noise_dba` = [`ImpactNoise::overall_dba`],
-//! `runs.rolling_noise_dba` = [`RollingNoise::overall_dba`]. [`rolling_table`]: rolling
-//! noise per band over a list of speeds, with [`rolling_summary`] the overall dB(A) of each.
+//! The rows of `spectra.parquet` and the rolling-noise table are built in
+//! [`super::rows`].
 
 use super::config::NoiseSetup;
 use super::decay::TrackResponse;
@@ -63,7 +59,6 @@ use crate::interaction::{RigidWheel, SimulationResult};
 use crate::spectral::{
     a_weighting_db, band_energies, level_db, total_level_db, Preparation, Spectrum,
 };
-use crate::store::{Column, SpectrumRow};
 use crate::study::{StudyFile, WheelModel};
 use crate::track::{FeTrack, LumpedTrack, SectionShape, TrackModel};
 use crate::{Error, Result};
@@ -72,20 +67,9 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// `spectra.parquet` quantity: contact force, dB re 1 N.
-pub const CONTACT_FORCE: &str = "contact_force";
-/// `spectra.parquet` quantity: equivalent roughness, dB re 1 µm.
-pub const EQUIVALENT_ROUGHNESS: &str = "equivalent_roughness";
-/// `spectra.parquet` quantity: impact sound pressure, dB re 20 µPa (and A-weighted).
-pub const IMPACT_PRESSURE: &str = "impact_pressure";
-pub const IMPACT_PRESSURE_A: &str = "impact_pressure_a";
-/// `spectra.parquet` quantity: rolling sound pressure, dB re 20 µPa (and A-weighted).
-pub const ROLLING_PRESSURE: &str = "rolling_pressure";
-pub const ROLLING_PRESSURE_A: &str = "rolling_pressure_a";
-/// References of the `spectra.parquet` levels.
-pub const REF_FORCE: &str = "1 N";
-pub const REF_ROUGHNESS: &str = "1 um";
-pub const REF_PRESSURE: &str = "20 uPa";
+// The engine names the rows by their former path here (`crate::noise::job::…`); the rows
+// themselves are `super::rows`'s.
+pub use super::rows::{excitation_rows, spectra_rows};
 
 /// The force record is zero padded to this duration (s): Δf = 0.5 Hz (docs/model.md §8).
 pub const RECORD_PADDED_S: f64 = 2.0;
@@ -581,136 +565,4 @@ fn fe_sources(
         .ok_or_else(|| Error::Numerical("rolling transfer: no positions".into()))?;
     let impact = sources.into_iter().next().expect("four sources");
     Ok((impact, transfer))
-}
-
-fn band_rows(out: &mut Vec<SpectrumRow>, quantity: &str, reference: &str, b: &[f64], l: &[f64]) {
-    out.extend(b.iter().zip(l).map(|(band, level)| SpectrumRow {
-        quantity: quantity.to_owned(),
-        band_hz: *band,
-        level_db: *level,
-        reference: reference.to_owned(),
-    }));
-}
-
-/// The `spectra.parquet` rows of an excitation: contact force and equivalent roughness.
-pub fn excitation_rows(e: &ImpactExcitation) -> Vec<SpectrumRow> {
-    let mut out = Vec::with_capacity(2 * e.band_hz.len());
-    band_rows(&mut out, CONTACT_FORCE, REF_FORCE, &e.band_hz, &e.force_db);
-    band_rows(
-        &mut out,
-        EQUIVALENT_ROUGHNESS,
-        REF_ROUGHNESS,
-        &e.band_hz,
-        &e.roughness_db,
-    );
-    out
-}
-
-/// The `spectra.parquet` rows of a job: contact force, equivalent roughness, impact
-/// pressure (and A-weighted), rolling pressure (and A-weighted) when given.
-pub fn spectra_rows(impact: &ImpactNoise, rolling: Option<&RollingNoise>) -> Vec<SpectrumRow> {
-    let b = &impact.band_hz;
-    let mut out = Vec::with_capacity(6 * b.len());
-    band_rows(&mut out, CONTACT_FORCE, REF_FORCE, b, &impact.force_db);
-    band_rows(
-        &mut out,
-        EQUIVALENT_ROUGHNESS,
-        REF_ROUGHNESS,
-        b,
-        &impact.roughness_db,
-    );
-    band_rows(
-        &mut out,
-        IMPACT_PRESSURE,
-        REF_PRESSURE,
-        b,
-        &impact.pressure_db,
-    );
-    band_rows(
-        &mut out,
-        IMPACT_PRESSURE_A,
-        REF_PRESSURE,
-        b,
-        &impact.pressure_a_db,
-    );
-    if let Some(r) = rolling {
-        let b = &r.band_hz;
-        band_rows(&mut out, ROLLING_PRESSURE, REF_PRESSURE, b, &r.pressure_db);
-        band_rows(
-            &mut out,
-            ROLLING_PRESSURE_A,
-            REF_PRESSURE,
-            b,
-            &r.pressure_a_db,
-        );
-    }
-    out
-}
-
-/// One band of the rolling-noise table of `railimpact noise rolling`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RollingRow {
-    pub speed_kmh: f64,
-    /// Nominal band centre (Hz).
-    pub band_hz: f64,
-    /// L_p (dB re 20 µPa) and L_pA.
-    pub level_db: f64,
-    pub level_a_db: f64,
-}
-
-/// Overall rolling noise at one speed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RollingSummary {
-    pub speed_kmh: f64,
-    /// Energetic sum of the A-weighted bands (dB(A) re 20 µPa).
-    pub overall_dba: f64,
-}
-
-/// Rolling noise per band at each speed (km/h), speeds in the given order.
-pub fn rolling_table(prep: &NoisePrep, speeds_kmh: &[f64]) -> Result<Vec<RollingRow>> {
-    let mut rows = Vec::new();
-    for &v in speeds_kmh {
-        let r = prep.rolling(v / 3.6)?;
-        rows.extend(
-            r.band_hz
-                .iter()
-                .zip(r.pressure_db.iter().zip(&r.pressure_a_db))
-                .map(|(b, (l, la))| RollingRow {
-                    speed_kmh: v,
-                    band_hz: *b,
-                    level_db: *l,
-                    level_a_db: *la,
-                }),
-        );
-    }
-    Ok(rows)
-}
-
-/// The overall dB(A) of each speed of a [`rolling_table`], in the table's order.
-pub fn rolling_summary(rows: &[RollingRow]) -> Vec<RollingSummary> {
-    let mut out: Vec<(f64, Vec<f64>)> = Vec::new();
-    for r in rows {
-        match out.iter_mut().find(|(v, _)| *v == r.speed_kmh) {
-            Some((_, l)) => l.push(r.level_a_db),
-            None => out.push((r.speed_kmh, vec![r.level_a_db])),
-        }
-    }
-    out.into_iter()
-        .map(|(speed_kmh, l)| RollingSummary {
-            speed_kmh,
-            overall_dba: total_level_db(&l),
-        })
-        .collect()
-}
-
-/// The columns of a rolling table for `store::write_table` / `write_csv`: `speed_kmh`,
-/// `band_hz`, `level_db`, `level_a_db`.
-pub fn rolling_columns(rows: &[RollingRow]) -> Vec<(&'static str, Column)> {
-    let col = |f: fn(&RollingRow) -> f64| Column::F64(rows.iter().map(f).collect());
-    vec![
-        ("speed_kmh", col(|r| r.speed_kmh)),
-        ("band_hz", col(|r| r.band_hz)),
-        ("level_db", col(|r| r.level_db)),
-        ("level_a_db", col(|r| r.level_a_db)),
-    ]
 }

@@ -18,8 +18,9 @@
 //! - [`config`]: the proposed `[noise]` table ([`NoiseConfig`]) and its SI form.
 //! - [`job`]: the stage per job: [`NoisePrep`] once per group (track sources, rolling
 //!   transfer, roughness, the impact chain's per-bin factors), then
-//!   [`NoisePrep::impact`] / [`NoisePrep::rolling`] per job and [`spectra_rows`] for
-//!   `spectra.parquet`; [`rolling_table`] for `railimpact noise rolling`.
+//!   [`NoisePrep::impact`] / [`NoisePrep::rolling`] per job; [`rows`]: [`spectra_rows`] for
+//!   `spectra.parquet`, [`rolling_table`] for `railimpact noise rolling` (the only file of
+//!   the stage that knows the result store).
 //!
 //! The mobilities are plain inputs (closures ω → receptance, or slices on the FFT grid):
 //! the caller supplies the rail point receptance at the transition position and the wheel's.
@@ -41,6 +42,7 @@ pub mod propagation;
 pub mod radiation;
 pub mod rolling;
 pub mod roughness;
+pub mod rows;
 pub mod sources;
 pub mod wheel_modes;
 
@@ -48,17 +50,18 @@ pub use config::{NoiseConfig, NoiseSetup};
 pub use decay::{ContinuousTrack, TrackPoint, TrackResponse};
 pub use impact::{impact_noise, ImpactInputs, ImpactNoise};
 pub use iso3095::{RoughnessSpectrum, ISO3095_LIMIT_DB, ISO3095_WAVELENGTHS_CM};
-pub use job::{
-    excitation_rows, job_wheel, rigid_wheel, rolling_columns, rolling_summary, rolling_table,
-    spectra_rows, ImpactExcitation, NoisePrep, RollingRow, RollingSummary,
-};
-pub use radiation::ModeKind;
+pub use job::{job_wheel, rigid_wheel, ImpactExcitation, NoisePrep};
+pub use radiation::RadiationFamily;
 pub use rolling::{
     rolling_noise, rolling_noise_from_transfer, RollingInputs, RollingNoise, RollingTransfer,
 };
 pub use roughness::{
     dynamic_force_spectrum, equivalent_roughness, equivalent_roughness_on_grid,
     force_per_roughness, roughness_band_levels_db, ROUGHNESS_REFERENCE_M,
+};
+pub use rows::{
+    excitation_rows, rolling_columns, rolling_summary, rolling_table, spectra_rows, RollingRow,
+    RollingSummary,
 };
 pub use sources::{PowerPerForce, TrackSource};
 pub use wheel_modes::{WheelDynamics, WheelGeometry, WheelMode};

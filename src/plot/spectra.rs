@@ -27,7 +27,7 @@ use super::group::{moves, num, series_key, series_label, Varies};
 use super::lines::{Layout, Line, LineFigure, Marker, Panel, Stroke};
 use super::series::{extent, padded, pick_even};
 use super::style;
-use crate::noise::job::{
+use crate::noise::rows::{
     CONTACT_FORCE, EQUIVALENT_ROUGHNESS, IMPACT_PRESSURE_A, ROLLING_PRESSURE_A,
 };
 use crate::noise::RoughnessSpectrum;
