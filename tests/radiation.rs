@@ -61,7 +61,7 @@ fn rigid_wheel() -> RigidWheel {
 /// A synthetic mode set of a 920 mm freight wheel (A): axial modes without a nodal circle
 /// (weakly coupled to the vertical contact force), with one nodal circle, and radial modes.
 fn synthetic_modes(zeta: f64, max_hz: f64) -> Vec<WheelMode> {
-    let mode = |f: f64, m: f64, kind: ModeKind, n: u32| WheelMode {
+    let mode = |f: f64, m: f64, kind: RadiationFamily, n: u32| WheelMode {
         frequency_hz: f,
         damping_ratio: zeta,
         modal_mass_kg: m,
@@ -98,17 +98,17 @@ fn synthetic_modes(zeta: f64, max_hz: f64) -> Vec<WheelMode> {
     v.extend(
         axial0
             .iter()
-            .map(|&(n, f)| mode(f, 3000.0, ModeKind::Axial, n)),
+            .map(|&(n, f)| mode(f, 3000.0, RadiationFamily::Axial, n)),
     );
     v.extend(
         axial1
             .iter()
-            .map(|&(n, f)| mode(f, 400.0, ModeKind::Axial, n)),
+            .map(|&(n, f)| mode(f, 400.0, RadiationFamily::Axial, n)),
     );
     v.extend(
         radial
             .iter()
-            .map(|&(n, f)| mode(f, 80.0, ModeKind::Radial, n)),
+            .map(|&(n, f)| mode(f, 80.0, RadiationFamily::Radial, n)),
     );
     v.retain(|m| m.frequency_hz <= max_hz);
     v
@@ -334,16 +334,16 @@ fn wheel_mode_efficiency_limits() {
     let g = WheelGeometry::default();
     // The rigid disc, axial n = 0: σ = 8/(27π²)(ka)⁴ at low frequency.
     for ka in [0.01, 0.05] {
-        let s = wheel_mode_efficiency(ModeKind::Axial, 0, ka, g.radius, g.rim_width);
+        let s = wheel_mode_efficiency(RadiationFamily::Axial, 0, ka, g.radius, g.rim_width);
         let low = 8.0 / (27.0 * PI * PI) * ka.powi(4);
         assert!((s / low - 1.0).abs() < 1e-3, "{s} vs {low}");
     }
     // Multipole slopes: axial (ka)^(2n+4), radial (ka)^(2n+2); unity at high frequency.
     for (kind, n, p) in [
-        (ModeKind::Axial, 2, 8.0),
-        (ModeKind::Axial, 5, 14.0),
-        (ModeKind::Radial, 1, 4.0),
-        (ModeKind::Radial, 4, 10.0),
+        (RadiationFamily::Axial, 2, 8.0),
+        (RadiationFamily::Axial, 5, 14.0),
+        (RadiationFamily::Radial, 1, 4.0),
+        (RadiationFamily::Radial, 4, 10.0),
     ] {
         let s1 = wheel_mode_efficiency(kind, n, 0.01, g.radius, g.rim_width);
         let s2 = wheel_mode_efficiency(kind, n, 0.02, g.radius, g.rim_width);

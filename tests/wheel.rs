@@ -8,8 +8,8 @@ use railimpact::interaction::{RigidWheel, WheelDiscrete};
 use railimpact::wheel::axisym::{
     harmonic_modes, harmonic_modes_dense, theta_factor, HarmonicModes,
 };
+use railimpact::wheel::classify::nodal_weights;
 use railimpact::wheel::geometry::revolved_volume;
-use railimpact::wheel::modes::nodal_weights;
 use railimpact::wheel::*;
 
 const RIGID: RigidWheel = RigidWheel {

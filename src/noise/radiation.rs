@@ -155,10 +155,11 @@ pub fn baffled_rectangle_efficiency(k: f64, lx: f64, ly: f64) -> f64 {
     2.0 * k * i / (PI * lx * ly)
 }
 
-/// Direction of a wheel mode's motion.
+/// How a wheel mode radiates: the family of its radiation efficiency and radiating area
+/// (the FE wheel's circumferential modes radiate as radial ones, `wheel_modes.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum ModeKind {
+pub enum RadiationFamily {
     /// Out of plane (web bending): radiates from both faces.
     Axial,
     /// In plane (tread/rim): radiates from the tread band.
@@ -167,14 +168,14 @@ pub enum ModeKind {
 
 /// Radiation constants (κ_n, p_n) of a wheel mode with n nodal diameters; `aspect` = a/b
 /// (radius over rim width) enters the radial family.
-pub fn wheel_mode_constants(kind: ModeKind, n: u32, aspect: f64) -> (f64, f64) {
+pub fn wheel_mode_constants(kind: RadiationFamily, n: u32, aspect: f64) -> (f64, f64) {
     let nf = n as f64;
     match kind {
-        ModeKind::Axial => {
+        RadiationFamily::Axial => {
             let k0 = (27.0 * PI * PI / 8.0).powf(0.25);
             ((k0 * k0 + nf * nf).sqrt(), 2.0 * nf + 4.0)
         }
-        ModeKind::Radial => {
+        RadiationFamily::Radial => {
             if n == 0 {
                 (1.0, 2.0)
             } else {
@@ -186,7 +187,13 @@ pub fn wheel_mode_constants(kind: ModeKind, n: u32, aspect: f64) -> (f64, f64) {
 }
 
 /// $\sigma_n = 1/(1 + (\kappa_n/ka)^{p_n})$ for a wheel of radius a and rim width b.
-pub fn wheel_mode_efficiency(kind: ModeKind, n: u32, ka: f64, radius: f64, rim_width: f64) -> f64 {
+pub fn wheel_mode_efficiency(
+    kind: RadiationFamily,
+    n: u32,
+    ka: f64,
+    radius: f64,
+    rim_width: f64,
+) -> f64 {
     if ka <= 0.0 {
         return 0.0;
     }

@@ -31,9 +31,9 @@
 //! $\mu = 1$ for n = 0 and $\mu = 1/2$ (the mean of $\cos^2 n\theta$) for n ≥ 1, radiating as
 //! a radial mode (tangential surface motion radiates nothing).
 
-use super::radiation::{wheel_mode_efficiency, ModeKind};
+use super::radiation::{wheel_mode_efficiency, RadiationFamily};
 use crate::interaction::wheel::RigidWheel;
-use crate::wheel::modes::ModeKind as FeModeKind;
+use crate::wheel::ModeFamily;
 use crate::Result;
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;
@@ -47,7 +47,7 @@ pub struct WheelMode {
     pub damping_ratio: f64,
     /// Modal mass at the contact, vertical (kg).
     pub modal_mass_kg: f64,
-    pub kind: ModeKind,
+    pub kind: RadiationFamily,
     /// Number of nodal diameters.
     pub n: u32,
     /// Surface mean-square velocity per contact mean-square velocity; `None`: M_n/M_w.
@@ -121,11 +121,12 @@ impl WheelDynamics {
         let modes = crate::wheel::receptance::contact_modes(modes)
             .map(|m| {
                 let (kind, ratio) = match m.kind {
-                    FeModeKind::Axial => (ModeKind::Axial, None),
-                    FeModeKind::Radial => (ModeKind::Radial, None),
-                    FeModeKind::Circumferential => {
-                        (ModeKind::Radial, Some(if m.n == 0 { 1.0 } else { 0.5 }))
-                    }
+                    ModeFamily::Axial => (RadiationFamily::Axial, None),
+                    ModeFamily::Radial => (RadiationFamily::Radial, None),
+                    ModeFamily::Circumferential => (
+                        RadiationFamily::Radial,
+                        Some(if m.n == 0 { 1.0 } else { 0.5 }),
+                    ),
                 };
                 WheelMode {
                     frequency_hz: m.omega / (2.0 * PI),
@@ -150,11 +151,11 @@ impl WheelDynamics {
     }
 
     /// Radiating area (m²) of a mode of the given kind.
-    pub fn area(&self, kind: ModeKind) -> f64 {
+    pub fn area(&self, kind: RadiationFamily) -> f64 {
         let g = &self.geometry;
         match kind {
-            ModeKind::Axial => 2.0 * PI * (g.radius.powi(2) - g.hub_radius.powi(2)),
-            ModeKind::Radial => 2.0 * PI * g.radius * g.rim_width,
+            RadiationFamily::Axial => 2.0 * PI * (g.radius.powi(2) - g.hub_radius.powi(2)),
+            RadiationFamily::Radial => 2.0 * PI * g.radius * g.rim_width,
         }
     }
 
@@ -163,8 +164,8 @@ impl WheelDynamics {
         let g = &self.geometry;
         let ka = omega / c * g.radius;
         let sigma = |kind, n| wheel_mode_efficiency(kind, n, ka, g.radius, g.rim_width);
-        let rigid = sigma(ModeKind::Radial, 1)
-            * self.area(ModeKind::Radial)
+        let rigid = sigma(RadiationFamily::Radial, 1)
+            * self.area(RadiationFamily::Radial)
             * self.rigid.receptance(omega).norm_sqr();
         let modal: f64 = self
             .modes

@@ -15,32 +15,36 @@
 //!   below the limit; the bore held, or translating with the axle share in harmonic 1
 //!   ([`axisym::Bore`]);
 //! - [`modal`]: the modal model at the contact ([`WheelModes`], cached): the wheel on its
-//!   translating hub in harmonic 1, the bore held in the others;
+//!   translating hub in harmonic 1, the bore held in the others, each mode's family and
+//!   nodal circles from [`classify`] ([`ModeFamily`]);
 //! - [`receptance`]: rigid body + modes ([`FlexibleWheel`]) and its FOH discretisation
 //!   ([`FlexibleDiscrete`]);
-//! - [`modes`]: labels and the table of `railimpact wheel modes` ([`modal_summary`]).
+//! - [`tables`]: the tables of `railimpact wheel modes` ([`modal_summary`],
+//!   [`mobility_table`]).
 //!
 //! Typical use: `let (modes, _) = wheel::load_or_build(&cache, &section, &settings, file)?;`
 //! then `FlexibleWheel::new(rigid, &modes, DAMPING_RATIO)?.discretise(dt)?` for the time
 //! loop, [`modal_summary`] and [`mobility_table`] for `railimpact wheel modes`.
 
 pub mod axisym;
+pub mod classify;
 pub mod element;
 pub mod geometry;
 mod lanczos;
 pub mod mesh;
 pub mod modal;
-pub mod modes;
 pub mod outline;
 mod outline_mesh;
 pub mod receptance;
+pub mod tables;
 
+pub use classify::ModeFamily;
 pub use element::{Material, STEEL};
 pub use geometry::{Outline, WheelGeometry, WheelSection};
 pub use mesh::Mesh;
 pub use modal::{modal_analysis, ModalSettings, WheelMode, WheelModes, WHEEL_FORMAT_VERSION};
-pub use modes::{mobility_table, modal_summary, MobilityRow, ModeKind, ModeRow};
 pub use receptance::{FlexibleDiscrete, FlexibleWheel, ModalTerm};
+pub use tables::{mobility_table, modal_summary, MobilityRow, ModeRow};
 
 use crate::cache::{Cache, CacheKey, Outcome};
 use crate::Result;

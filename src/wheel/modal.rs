@@ -29,10 +29,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::axisym::{harmonics_below, theta_factor, Bore};
+use super::classify::{classify, nodal_weights, ModeFamily};
 use super::element::Material;
 use super::geometry::WheelSection;
 use super::mesh::Mesh;
-use super::modes::{classify, nodal_weights, ModeKind};
 use crate::cache::codec::{Reader, Writer};
 use crate::{Error, Result};
 
@@ -78,7 +78,7 @@ pub struct WheelMode {
     pub omega: f64,
     /// Radial point-receptance gain at the contact g_k = φ_e²/c_n (m/N·(rad/s)²).
     pub gain: f64,
-    pub kind: ModeKind,
+    pub kind: ModeFamily,
     pub nodal_circles: u32,
 }
 
@@ -215,9 +215,9 @@ impl WheelModes {
             w.f64(m.omega);
             w.f64(m.gain);
             w.u8(match m.kind {
-                ModeKind::Axial => 0,
-                ModeKind::Radial => 1,
-                ModeKind::Circumferential => 2,
+                ModeFamily::Axial => 0,
+                ModeFamily::Radial => 1,
+                ModeFamily::Circumferential => 2,
             });
             w.u32(m.nodal_circles);
         }
@@ -237,9 +237,9 @@ impl WheelModes {
             let n = r.u32()?;
             let (omega, gain) = (r.f64()?, r.f64()?);
             let kind = match r.u8()? {
-                0 => ModeKind::Axial,
-                1 => ModeKind::Radial,
-                2 => ModeKind::Circumferential,
+                0 => ModeFamily::Axial,
+                1 => ModeFamily::Radial,
+                2 => ModeFamily::Circumferential,
                 k => return Err(r.error(format_args!("mode kind {k}"))),
             };
             let nodal_circles = r.u32()?;
