@@ -9,7 +9,7 @@
 //! - [`slices`]: CONTACT slices files (`.slcs`), a rail varying along the track, with
 //!   interpolation between slices.
 //! - Readers: SIMPACK `.prr`/`.prw` ([`simpack`]), CSV `y_mm, z_mm` and CONTACT 2-column
-//!   tables ([`table`]). Format sources: SIMPACK profile files as read by CONTACT
+//!   tables ([`profile_table`]). Format sources: SIMPACK profile files as read by CONTACT
 //!   (E.A.H. Vollebregt, Vtech CMCC, github.com/eve70a/CONTACT, Apache-2.0) and the CONTACT
 //!   user guide (appendix "Specification of in- and output-files").
 //!
@@ -26,9 +26,9 @@ pub mod builtin;
 pub mod crossing;
 pub mod line_fit;
 pub mod profile;
+pub mod profile_table;
 pub mod simpack;
 pub mod slices;
-pub mod table;
 mod text;
 pub mod trajectory;
 

@@ -13,13 +13,13 @@
 //! SIMPACK `.prr`/`.prw` and CONTACT tables have y towards the field side (after the
 //! file's own mirroring flags) and **z positive down** (CONTACT user guide, "Inputs
 //! regarding wheel and rail profiles", canonical form); see [`super::simpack`] and
-//! [`super::table`]. Plain CSV (`y_mm, z_mm`) is already in the internal convention.
+//! [`super::profile_table`]. Plain CSV (`y_mm, z_mm`) is already in the internal convention.
 //!
 //! z(y) of a profile that is not a graph over y (vertical or overhanging faces, several
 //! parts) is its visible envelope: the highest z over all segments spanning y for a rail,
 //! the lowest for a wheel (the surface the other body meets).
 
-use super::{simpack, table};
+use super::{profile_table, simpack};
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -474,8 +474,8 @@ fn load(path: &Path, kind: Option<ProfileKind>) -> Result<Profile> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     match (ext.as_str(), ext_kind) {
         (_, Some(k)) => simpack::parse(&text, &name, k),
-        ("csv", None) => table::parse_csv(&text, &name, kind),
-        _ => table::parse_contact_table(&text, &name, kind.unwrap_or(ProfileKind::Rail)),
+        ("csv", None) => profile_table::parse_csv(&text, &name, kind),
+        _ => profile_table::parse_contact_table(&text, &name, kind.unwrap_or(ProfileKind::Rail)),
     }
 }
 

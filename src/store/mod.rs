@@ -13,8 +13,8 @@
 //! Every file is written to a temporary name, fsynced and renamed ([`atomic`]): a reader
 //! never sees half a file and a SIGKILL at any moment loses no completed job.
 //! Memory stays bounded by one job: parts are written per job and consolidation streams
-//! the force and spectra rows job by job. [`write_table`] / [`write_csv`] write the
-//! subcommands' small tables.
+//! the force and spectra rows job by job. [`write_table`] / [`write_csv`] ([`export`])
+//! write the subcommands' small tables.
 //!
 //! Use by a run: [`completed_jobs`]`(dir)` at the start (skip those; a failed job is
 //! reported as failed, retrying it is the caller's choice); [`write_job_part`] for each
@@ -27,17 +27,18 @@ pub mod atomic;
 pub mod consolidate;
 pub mod decode;
 pub mod encode;
+pub mod export;
 pub mod manifest;
 pub mod parquet_io;
 pub mod parts;
 pub mod rows;
 pub mod schema;
-pub mod table;
 
 pub use atomic::{write_text_atomic, FileLock};
 pub use consolidate::{
     consolidate, consolidate_locked, consolidation_needed, lock_results, ConsolidateReport,
 };
+pub use export::{write_csv, write_table, Column};
 pub use manifest::{rfc3339_utc, write_manifest, CacheCounts, JobCounts, Manifest};
 pub use parts::{
     completed_jobs, scan_parts, write_job_part, PartScan, FORCE_FILE, PARTS_DIR, RUNS_FILE,
@@ -48,4 +49,3 @@ pub use schema::{
     force_schema, results_schema_json, runs_schema, spectra_schema, ColumnSpec, ExtraColumn,
     ValueType,
 };
-pub use table::{write_csv, write_table, Column};

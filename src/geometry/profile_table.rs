@@ -1,4 +1,4 @@
-//! Plain tables of profile points.
+//! Profiles from plain text tables of points (positional columns, any separator).
 //!
 //! **CSV** (`.csv`, this crate's exchange format): columns `y_mm, z_mm` in the internal
 //! convention (y towards the field side, z **up**, wheel z from the tread datum), separated
