@@ -41,7 +41,7 @@
 //! track) and computed by [`NoisePrep::excitation`]; [`NoisePrep::impact`] and
 //! [`NoisePrep::rolling`] return an input error naming `track.kind`
 //! ([`NoisePrep::radiates`] tells the engine beforehand, so it can leave the noise columns
-//! null and store [`excitation_rows`](super::rows::excitation_rows) only).
+//! null and store [`excitation_rows`] only).
 //!
 //! The rows of `spectra.parquet` and the rolling-noise table are built in
 //! [`super::rows`].
