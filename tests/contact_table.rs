@@ -6,7 +6,7 @@
 //! size of the wing–nose elastic interaction the per-rail tables leave out.
 
 use railimpact::cache::{Cache, Outcome};
-use railimpact::contact::geometry::{ContactGeometry, GeometrySettings};
+use railimpact::contact::gap::{ContactGeometry, GeometrySettings};
 use railimpact::contact::table::{self, ContactTable, TableSettings};
 use railimpact::contact::{
     hertz_ellipse, solve_static, ElasticPair, NormParams, PerStepSolver, Prescribed, StaticRequest,
@@ -340,6 +340,18 @@ fn two_far_apart_patches_equal_the_sum_of_two_single_solutions() {
         })
         .sum();
     assert!(rel(total, F0) < 5e-3, "table total {total}");
+    // Each rail's patch at that approach carries the same force, over a positive area,
+    // with a peak pressure above the mean F/A.
+    for k in 0..2 {
+        let delta = t.touch_height(k, 0.0).unwrap() - (zw - joint.approach_m);
+        let (f, _) = t.rail_force(k, 0.0, delta).unwrap();
+        let p = t.rail_patch(k, 0.0, delta).unwrap();
+        assert!(rel(p.force_n, f) < 1e-12, "{} vs {f}", p.force_n);
+        assert!(
+            p.area_m2 > 0.0 && p.p_max_pa > p.force_n / p.area_m2,
+            "{p:?}"
+        );
+    }
 }
 
 #[test]

@@ -8,7 +8,7 @@ use railimpact::study::WheelGeometry;
 use railimpact::wheel::axisym::{
     harmonic_modes, harmonic_modes_dense, theta_factor, HarmonicModes,
 };
-use railimpact::wheel::modes::nodal_weights;
+use railimpact::wheel::classify::nodal_weights;
 use railimpact::wheel::section::revolved_volume;
 use railimpact::wheel::*;
 use railimpact::wheel::{RigidWheel, WheelDiscrete};

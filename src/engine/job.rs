@@ -128,11 +128,11 @@ fn simulate_job(
             .noise
             .rolling(params.motion.speed_m_per_s)
             .map_err(noise)?;
-        let rows = crate::noise::job::spectra_rows(&impact, Some(&rolling));
+        let rows = crate::noise::spectra_rows(&impact, Some(&rolling));
         (rows, Some(impact.overall_dba), Some(rolling.overall_dba))
     } else {
         let e = a.noise.excitation(&result, k_h).map_err(noise)?;
-        (crate::noise::job::excitation_rows(&e), None, None)
+        (crate::noise::excitation_rows(&e), None, None)
     };
     if let Some(bad) = spectra.iter().find(|r| !r.level_db.is_finite()) {
         return Err(format!(

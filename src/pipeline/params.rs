@@ -71,7 +71,7 @@ mod tests {
         f.simulation.time_step_us = 25.0;
         let p = JobParams::resolve(&f, "s.toml").unwrap();
         assert_eq!(p.motion.speed_m_per_s, 25.0);
-        assert_eq!(p.motion.dt_s, 25e-6);
+        assert!((p.motion.dt_s / 25e-6 - 1.0).abs() < 1e-15);
         // Trailing runs towards −x over the section.
         assert!(p.motion.x_end_m < p.motion.x_start_m);
         assert_eq!(p.contact.static_load, 1e5);

@@ -6,7 +6,7 @@
 //! $$ \alpha_W(\omega) = \frac{1}{k_{ps} + j\omega c_{ps} - \omega^2 m_w}
 //!    + \sum_k \frac{g_k}{\omega_k^2 - \omega^2 + 2j\zeta\omega_k\omega}, $$
 //!
-//! the first term the rigid wheel of [`crate::interaction::wheel`] (same m_w, k_ps, c_ps),
+//! the first term the rigid wheel of [`crate::wheel::rigid`] (same m_w, k_ps, c_ps),
 //! the sum the elastic modes of [`super::modal`] (gains g_k, ζ = 0.001). The contact force
 //! pushes the wheel's lowest point radially inwards, i.e. upwards, so the radial point
 //! receptance adds with the same sign.
