@@ -52,8 +52,8 @@ impl Default for NormParams {
     }
 }
 
-/// How a solve converged.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// How a solve converged (`Default`: no solve, nothing in contact).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NormInfo {
     /// Conjugate-gradient iterations (each costs two convolutions per grid).
     pub iterations: usize,

@@ -136,13 +136,7 @@ impl<'a> PerStepSolver<'a> {
             rails: [RailLoad::default(); 2],
             touches,
             z_env_m: if z_env.is_finite() { z_env } else { f64::NAN },
-            info: NormInfo {
-                iterations: 0,
-                residual: 0.0,
-                gap_error: 0.0,
-                contact_cells: 0,
-                touches_border: false,
-            },
+            info: NormInfo::default(),
             cells: 0,
         };
         let guess = match (load, self.last_approach) {

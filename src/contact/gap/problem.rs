@@ -104,13 +104,7 @@ impl ContactProblem {
                 patches: Vec::new(),
                 approach,
                 force: 0.0,
-                info: NormInfo {
-                    iterations: 0,
-                    residual: 0.0,
-                    gap_error: 0.0,
-                    contact_cells: 0,
-                    touches_border: false,
-                },
+                info: NormInfo::default(),
             });
         }
         let starts: Option<Vec<Vec<f64>>> = warm.map(|w| {
