@@ -195,6 +195,22 @@ fn cache_root(dir: &CacheDir) -> PathBuf {
     dir.cache.clone().unwrap_or_else(Cache::default_root)
 }
 
+/// The cache folder that `cache stats|verify|clear` reads (`what`: "verify", …): a file
+/// or a missing folder there is a usage error naming `--cache`, nothing created or
+/// removed.
+fn existing_cache(dir: &CacheDir, what: &str) -> Result<PathBuf, Error> {
+    let root = cache_root(dir);
+    if root.is_dir() {
+        return Ok(root);
+    }
+    let why = if root.exists() {
+        format!("{} is a file, not a cache folder", root.display())
+    } else {
+        format!("no cache at {}: nothing to {what}", root.display())
+    };
+    Err(usage("--cache", why))
+}
+
 /// A usage error naming the option.
 fn usage(option: &str, why: impl Into<String>) -> Error {
     Error::input("command line", option, why)
@@ -497,7 +513,7 @@ fn receptance(a: ReceptanceArgs) -> anyhow::Result<i32> {
 fn cache_command(what: CacheCommand) -> anyhow::Result<i32> {
     match what {
         CacheCommand::Stats(d) => {
-            let root = cache_root(&d);
+            let root = existing_cache(&d, "count")?;
             let kinds = cache::summary(&root)?;
             println!("cache {}", root.display());
             let (mut n, mut b) = (0, 0);
@@ -524,15 +540,7 @@ fn cache_command(what: CacheCommand) -> anyhow::Result<i32> {
             Ok(0)
         }
         CacheCommand::Verify(d) => {
-            let root = cache_root(&d);
-            if !root.is_dir() {
-                let why = if root.exists() {
-                    format!("{} is a file, not a cache folder", root.display())
-                } else {
-                    format!("no cache at {}: nothing to verify", root.display())
-                };
-                return Err(usage("--cache", why).into());
-            }
+            let root = existing_cache(&d, "verify")?;
             let reports =
                 cache::verify(&root).with_context(|| format!("verifying {}", root.display()))?;
             let mut corrupt = 0;
@@ -558,7 +566,7 @@ fn cache_command(what: CacheCommand) -> anyhow::Result<i32> {
             Ok(if corrupt > 0 { 1 } else { 0 })
         }
         CacheCommand::Clear { dir, kind } => {
-            let root = cache_root(&dir);
+            let root = existing_cache(&dir, "clear")?;
             let r = cache::clear(&root, kind.as_deref())?;
             println!(
                 "removed {} entries and {} leftovers ({:.1} MB){}",

@@ -21,7 +21,7 @@
 //! by every job. A file that no job reads (a field the models ignore) is not opened: it
 //! gets a warning instead ([`crate::study::IgnoredFields`]).
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 use super::estimate::{Estimate, Limits};
 use crate::geometry::crossing::MeasuredCrossing;
@@ -93,7 +93,7 @@ pub fn plan_study(loaded: &LoadedStudy, opts: &PlanOptions) -> Result<Plan> {
     let origin = loaded.origin();
     let mut estimate = Estimate::new(opts.threads);
     let mut ignored = study::IgnoredFields::new(loaded);
-    let mut read = HashSet::new();
+    let mut read = Seen::default();
     let mut jobs = Vec::new();
     if let Some((i, n)) = opts.shard {
         if n == 0 || i == 0 || i > n {
@@ -127,15 +127,27 @@ pub fn plan_study(loaded: &LoadedStudy, opts: &PlanOptions) -> Result<Plan> {
     })
 }
 
+/// The input files read so far: per reader, the keys (file and the parameters that change
+/// its reading) it was given. Looked up without allocating, since every job asks.
+#[derive(Debug, Default)]
+struct Seen(HashMap<&'static str, HashSet<String>>);
+
+impl Seen {
+    /// True the first time `reader` is given `key`.
+    fn first(&mut self, reader: &'static str, key: &str) -> bool {
+        let keys = self.0.entry(reader).or_default();
+        !keys.contains(key) && keys.insert(key.to_owned())
+    }
+}
+
 /// Reads every input file `f`'s models read that `read` has not seen (module docs).
-fn check_inputs(f: &StudyFile, loaded: &LoadedStudy, read: &mut HashSet<String>) -> Result<()> {
+fn check_inputs(f: &StudyFile, loaded: &LoadedStudy, read: &mut Seen) -> Result<()> {
     let (dir, origin) = (&loaded.dir, loaded.origin());
     let origin = origin.as_str();
-    let mut once = |key: String| read.insert(key);
     let c = &f.crossing;
     if f.track.kind == TrackKind::Fe {
         if let Some(p) = &f.track.section_table {
-            if once(format!("section_table\n{p}")) {
+            if read.first("section_table", p) {
                 SectionShape::from_config(&f.track, dir, origin)?;
             }
         }
@@ -143,43 +155,40 @@ fn check_inputs(f: &StudyFile, loaded: &LoadedStudy, read: &mut HashSet<String>)
     match c.kind {
         CrossingKind::Profile1d => {
             if let Some(t) = &c.table {
-                if once(format!("crossing.table\n{t}")) {
+                if read.first("crossing.table", t) {
                     Crossing1d::from_csv(&resolve_path(dir, t), origin)?;
                 }
             }
         }
         CrossingKind::Measured => {
             let key = format!(
-                "crossing.file\n{:?}\n{}\n{}\n{}\n{}",
+                "{:?}\n{}\n{}\n{}\n{}",
                 c.file, c.tcp_position_m, c.mirror_y, c.y_offset_mm, c.z_offset_mm
             );
-            if once(key) {
+            if read.first("crossing.file", &key) {
                 let params = crossing3d::measured_params(f, dir, origin)?;
                 MeasuredCrossing::new(params).map_err(|e| named(e, origin, "crossing.file"))?;
             }
         }
         CrossingKind::Generic => {
-            if once(format!("crossing.rail_profile\n{}", c.rail_profile)) {
+            if read.first("crossing.rail_profile", &c.rail_profile) {
                 crossing3d::generic_params(f, dir, origin)?;
             }
         }
     }
     if (c.kind.is_3d() || f.contact.model == ContactModel::Norm)
-        && once(format!(
-            "vehicle.wheel_profile\n{}",
-            f.vehicle.wheel_profile
-        ))
+        && read.first("vehicle.wheel_profile", &f.vehicle.wheel_profile)
     {
         crossing3d::wheel_profile(f, dir, origin)?;
     }
     if f.vehicle.wheel == WheelModel::Flexible {
         if let Some(o) = &f.vehicle.wheel_outline {
-            if once(format!("vehicle.wheel_outline\n{o}")) {
+            if read.first("vehicle.wheel_outline", o) {
                 crate::wheel::section_from_study(&f.vehicle, dir, origin)?;
             }
         }
     }
-    if once(format!("noise.roughness\n{}", f.noise.roughness)) {
+    if read.first("noise.roughness", &f.noise.roughness) {
         f.noise
             .roughness_spectrum(dir, origin)
             .map_err(|e| named(e, origin, "noise.roughness"))?;

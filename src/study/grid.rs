@@ -16,13 +16,17 @@
 //! fastest. Job `i` takes value `i_k = ⌊i / s_k⌋ mod n_k` of axis k, with n_k the
 //! axis length and s_k the product of the lengths after it.
 //!
-//! Each combination is written into the raw value tree of the file, deserialised and
-//! validated ([`super::validate()`]); an error names `grid.<key>[i]` when the swept value is
-//! at fault, and the job's combination otherwise.
+//! Each job is the file's value tree with the job's values written in, deserialised and
+//! checked for consistency ([`validate::validate_consistency`]); an error names
+//! `grid.<key>[i]` when the swept value is at fault, and the job's combination otherwise.
+//! The tree is deserialised table by table, each swept table once per combination of its
+//! own axes (`combine.rs`), so that a 10⁶-job grid is checked in seconds; the ids and
+//! studies are those of the whole tree deserialised per job.
 
 use std::collections::{HashMap, HashSet};
 
 use super::axes::{grid_axes, Axis};
+use super::combine::Combiner;
 use super::config::StudyFile;
 use super::parse::LoadedStudy;
 use super::resolve::resolve_path;
@@ -135,32 +139,47 @@ pub fn for_each_job(
     if let Some(table) = base.as_table_mut() {
         table.remove("grid");
     }
+    let mut checked = FilesChecked::default();
     if axes.is_empty() {
         // Nothing swept: the job is the file, which was walked against the schema.
         let file = loaded.file.clone();
-        let job = checked_job(loaded, file, 0, Vec::new(), &axes, &[], &mut HashSet::new())?;
+        let id = jobid::job_id(&file);
+        let job = checked_job(loaded, file, id, 0, Vec::new(), &axes, &[], &mut checked)?;
         visit(job)?;
         return Ok(1);
     }
     let mut seen: HashMap<u64, usize> = HashMap::with_capacity(total);
-    let mut checked: HashSet<String> = HashSet::new();
+    let mut start = loaded.file.clone();
+    start.grid.clear();
+    let mut combiner = Combiner::new(&start, &base, &axes);
     for index in 0..total {
         let picks = combination(index, &lengths);
-        let mut raw = base.clone();
-        let mut swept = Vec::with_capacity(axes.len());
-        for (axis, &k) in axes.iter().zip(&picks) {
-            set_path(&mut raw, &axis.path, axis.values[k].clone());
-            swept.push((axis.path.clone(), axis.values[k].clone()));
-        }
-        let file: StudyFile = raw.try_into().map_err(|e: toml::de::Error| {
-            blame(
-                Error::input(&origin, "", e.message().to_owned()),
-                index,
-                &axes,
-                &picks,
-            )
-        })?;
-        let job = checked_job(loaded, file, index, swept, &axes, &picks, &mut checked)?;
+        let swept: Vec<(String, toml::Value)> = axes
+            .iter()
+            .zip(&picks)
+            .map(|(axis, &k)| (axis.path.clone(), axis.values[k].clone()))
+            .collect();
+        let (file, id) = match combiner.as_mut().and_then(|c| c.job(&picks, &axes)) {
+            Some(made) => made,
+            None => {
+                // The whole tree, as the combiner's tables would be: its error names the job.
+                let mut raw = base.clone();
+                for (path, value) in &swept {
+                    set_path(&mut raw, path, value.clone());
+                }
+                let file: StudyFile = raw.try_into().map_err(|e: toml::de::Error| {
+                    blame(
+                        Error::input(&origin, "", e.message().to_owned()),
+                        index,
+                        &axes,
+                        &picks,
+                    )
+                })?;
+                let id = jobid::job_id(&file);
+                (file, id)
+            }
+        };
+        let job = checked_job(loaded, file, id, index, swept, &axes, &picks, &mut checked)?;
         let key = u64::from_str_radix(&job.id, 16).expect("job ids are hex");
         if let Some(&other) = seen.get(&key) {
             return Err(Error::input(
@@ -178,15 +197,18 @@ pub fn for_each_job(
     Ok(total)
 }
 
-/// A job of the grid, checked for consistency and for its files' existence.
+/// A job of the grid (`id` its [`jobid::job_id`]), checked for consistency and for its
+/// files' existence.
+#[allow(clippy::too_many_arguments)]
 fn checked_job(
     loaded: &LoadedStudy,
     file: StudyFile,
+    id: String,
     index: usize,
     swept: Vec<(String, toml::Value)>,
     axes: &[Axis],
     picks: &[usize],
-    checked: &mut HashSet<String>,
+    checked: &mut FilesChecked,
 ) -> Result<Job> {
     let origin = loaded.origin();
     let in_job = |e: Error| blame(e, index, axes, picks);
@@ -194,40 +216,53 @@ fn checked_job(
     check_files(&file, loaded, checked).map_err(in_job)?;
     Ok(Job {
         index,
-        id: jobid::job_id(&file),
+        id,
         file,
         swept,
     })
 }
 
-/// The files a job reads (the path fields, and name-or-file fields naming a file) must exist; `checked`
-/// remembers the paths already seen.
-fn check_files(
-    file: &StudyFile,
-    loaded: &LoadedStudy,
-    checked: &mut HashSet<String>,
-) -> Result<()> {
-    let maybe = |key: &str, v: &String| super::resolve::is_path_value(key, v).then(|| v.clone());
-    let fields = [
-        ("track.section_table", file.track.section_table.clone()),
-        ("crossing.table", file.crossing.table.clone()),
-        ("crossing.file", file.crossing.file.clone()),
-        ("vehicle.wheel_outline", file.vehicle.wheel_outline.clone()),
-        (
-            "vehicle.wheel_profile",
-            maybe("vehicle.wheel_profile", &file.vehicle.wheel_profile),
-        ),
-        (
-            "crossing.rail_profile",
-            maybe("crossing.rail_profile", &file.crossing.rail_profile),
-        ),
-        (
-            "noise.roughness",
-            maybe("noise.roughness", &file.noise.roughness),
-        ),
+/// What [`check_files`] has seen: the paths found, and per name-or-file field whether a
+/// value names a file ([`super::resolve::is_path_value`] builds a built-in profile to tell,
+/// too slow to repeat for every job of a large grid).
+#[derive(Debug, Default)]
+struct FilesChecked {
+    paths: HashSet<String>,
+    names: [HashMap<String, bool>; 3],
+}
+
+/// The files a job reads (the path fields, and name-or-file fields naming a file) must
+/// exist; `checked` remembers the paths already seen.
+fn check_files(file: &StudyFile, loaded: &LoadedStudy, checked: &mut FilesChecked) -> Result<()> {
+    let named = [
+        ("vehicle.wheel_profile", &file.vehicle.wheel_profile),
+        ("crossing.rail_profile", &file.crossing.rail_profile),
+        ("noise.roughness", &file.noise.roughness),
     ];
+    let mut maybe: [Option<&String>; 3] = [None; 3];
+    for ((key, v), (known, out)) in named.iter().zip(checked.names.iter_mut().zip(&mut maybe)) {
+        let is_path = match known.get(v.as_str()) {
+            Some(&is_path) => is_path,
+            None => {
+                let is_path = super::resolve::is_path_value(key, v);
+                known.insert((*v).clone(), is_path);
+                is_path
+            }
+        };
+        *out = is_path.then_some(*v);
+    }
+    let fields = [
+        ("track.section_table", file.track.section_table.as_ref()),
+        ("crossing.table", file.crossing.table.as_ref()),
+        ("crossing.file", file.crossing.file.as_ref()),
+        ("vehicle.wheel_outline", file.vehicle.wheel_outline.as_ref()),
+        ("vehicle.wheel_profile", maybe[0]),
+        ("crossing.rail_profile", maybe[1]),
+        ("noise.roughness", maybe[2]),
+    ];
+    let checked = &mut checked.paths;
     for (field, path) in fields {
-        let Some(path) = path.as_ref() else { continue };
+        let Some(path) = path else { continue };
         if checked.contains(path) {
             continue;
         }
@@ -247,7 +282,7 @@ fn check_files(
 }
 
 /// The value index of each axis for job `index` (the last axis fastest).
-fn combination(index: usize, lengths: &[usize]) -> Vec<usize> {
+pub(crate) fn combination(index: usize, lengths: &[usize]) -> Vec<usize> {
     let mut rest = index;
     let mut picks = vec![0; lengths.len()];
     for (pick, &n) in picks.iter_mut().zip(lengths).rev() {
@@ -296,7 +331,7 @@ fn blame(e: Error, index: usize, axes: &[Axis], picks: &[usize]) -> Error {
 }
 
 /// Sets the field at a dotted path in a value tree, creating the tables on the way.
-fn set_path(raw: &mut toml::Value, path: &str, value: toml::Value) {
+pub(crate) fn set_path(raw: &mut toml::Value, path: &str, value: toml::Value) {
     let mut node = raw;
     let mut parts = path.split('.').peekable();
     while let Some(part) = parts.next() {

@@ -23,12 +23,33 @@ pub const JOB_ID_HEX_DIGITS: usize = 16;
 
 /// The job id of a resolved study (its grid is ignored).
 pub fn job_id(file: &StudyFile) -> String {
+    let mut hasher = id_hasher();
+    hasher.update(canonical_parameters(file).as_bytes());
+    id_of(&hasher)
+}
+
+/// The hasher of [`job_id`] before the canonical parameters: it has taken the prefix and
+/// the model version. BLAKE3 hashes a stream, so the canonical JSON may follow in pieces
+/// (`super::combine` feeds it table by table).
+pub(crate) fn id_hasher() -> blake3::Hasher {
     let mut hasher = blake3::Hasher::new();
     hasher.update(b"railimpact-job\n");
     hasher.update(crate::MODEL_VERSION.as_bytes());
     hasher.update(b"\n");
-    hasher.update(canonical_parameters(file).as_bytes());
+    hasher
+}
+
+/// The job id of a hasher that has taken the whole canonical JSON.
+pub(crate) fn id_of(hasher: &blake3::Hasher) -> String {
     hasher.finalize().to_hex()[..JOB_ID_HEX_DIGITS].to_owned()
+}
+
+/// The member `"<table>":<canonical JSON of value>` of the canonical parameters, as it
+/// appears between the braces of [`canonical_parameters`] (whose members are the tables
+/// in sorted order, separated by commas).
+pub(crate) fn canonical_table_member(table: &str, value: &serde_json::Value) -> String {
+    let name = canonical_json(&serde_json::Value::String(table.to_owned()));
+    format!("{name}:{}", canonical_json(value))
 }
 
 /// The canonical JSON that [`job_id`] hashes (readable: cache `key.json` files may show it).

@@ -15,6 +15,7 @@
 //! and ranges against it, and [`validate()`] adds the checks between fields.
 
 mod axes;
+mod combine;
 pub mod config;
 pub mod grid;
 pub mod ignored;
