@@ -319,6 +319,34 @@ fn options_name_themselves_in_their_errors() {
 }
 
 #[test]
+fn cache_commands_refuse_a_cache_that_is_a_file_or_missing() {
+    let c = Case::new(QUICK, &[("f", b"a file")]);
+    let file = c.dir.path().join("f");
+    let missing = c.dir.path().join("none").join("cache");
+    for what in ["stats", "verify", "clear"] {
+        for (root, reason) in [
+            (&file, "is a file, not a cache folder"),
+            (&missing, "no cache at"),
+        ] {
+            let shown = root.display().to_string();
+            let o = railimpact(&["cache", what, "--cache", &shown], &c.cache());
+            let err = stderr(&o);
+            assert_eq!(
+                o.status.code(),
+                Some(2),
+                "cache {what} --cache {shown}: {err}"
+            );
+            assert!(
+                err.contains("--cache: ") && err.contains(&shown) && err.contains(reason),
+                "cache {what}: {err}"
+            );
+        }
+        assert_eq!(fs::read(&file).unwrap(), b"a file", "cache {what}");
+        assert!(!missing.parent().unwrap().exists(), "cache {what}");
+    }
+}
+
+#[test]
 fn implausible_results_are_kept_with_a_warning() {
     let text = format!("{QUICK}\n[vehicle]\nstatic_load_kn = 5\n").replace(
         "kind = \"profile-1d\"",

@@ -356,7 +356,7 @@ mod tests {
             values.join(", "),
             loads.join(", ")
         );
-        assert!(70 * 70 > CACHE_MAX);
+        const { assert!(70 * 70 > CACHE_MAX) };
         assert_eq!(compare(&text), 70 * 70);
     }
 }
