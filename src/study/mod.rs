@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! load_study(path) ─► LoadedStudy { file, raw, dir }   parse.rs (+ schema.rs, walk.rs)
-//! expand(&loaded)  ─► Vec<Job { index, id, file, swept }>   grid.rs (+ validate.rs, jobid.rs)
+//! expand(&loaded)  ─► Vec<Job { index, id, file, swept }>   grid.rs (+ combine.rs, validate.rs, jobid.rs)
 //! for_each_job(&loaded, visit)  the same, one job at a time (large grids)
 //! IgnoredFields                  warnings for written fields no job's models read   ignored.rs
 //! check_report(&loaded, &jobs)                         report.rs (`railimpact check`)
