@@ -195,6 +195,27 @@ fn cache_root(dir: &CacheDir) -> PathBuf {
     dir.cache.clone().unwrap_or_else(Cache::default_root)
 }
 
+/// The cache folder that `cache stats|verify|clear` reads (`what`: "verify", …): a file
+/// there, or a `--cache` folder that does not exist, is a usage error naming `--cache`;
+/// `None` when the default cache has not been made yet (a fresh machine: nothing to
+/// count, verify or clear). Nothing is created or removed.
+fn existing_cache(dir: &CacheDir, what: &str) -> Result<Option<PathBuf>, Error> {
+    let root = cache_root(dir);
+    if root.is_dir() {
+        return Ok(Some(root));
+    }
+    if !root.exists() && dir.cache.is_none() {
+        println!("no cache yet at {}: nothing to {what}", root.display());
+        return Ok(None);
+    }
+    let why = if root.exists() {
+        format!("{} is a file, not a cache folder", root.display())
+    } else {
+        format!("no cache at {}: nothing to {what}", root.display())
+    };
+    Err(usage("--cache", why))
+}
+
 /// A usage error naming the option.
 fn usage(option: &str, why: impl Into<String>) -> Error {
     Error::input("command line", option, why)
@@ -497,7 +518,9 @@ fn receptance(a: ReceptanceArgs) -> anyhow::Result<i32> {
 fn cache_command(what: CacheCommand) -> anyhow::Result<i32> {
     match what {
         CacheCommand::Stats(d) => {
-            let root = cache_root(&d);
+            let Some(root) = existing_cache(&d, "count")? else {
+                return Ok(0);
+            };
             let kinds = cache::summary(&root)?;
             println!("cache {}", root.display());
             let (mut n, mut b) = (0, 0);
@@ -524,15 +547,9 @@ fn cache_command(what: CacheCommand) -> anyhow::Result<i32> {
             Ok(0)
         }
         CacheCommand::Verify(d) => {
-            let root = cache_root(&d);
-            if !root.is_dir() {
-                let why = if root.exists() {
-                    format!("{} is a file, not a cache folder", root.display())
-                } else {
-                    format!("no cache at {}: nothing to verify", root.display())
-                };
-                return Err(usage("--cache", why).into());
-            }
+            let Some(root) = existing_cache(&d, "verify")? else {
+                return Ok(0);
+            };
             let reports =
                 cache::verify(&root).with_context(|| format!("verifying {}", root.display()))?;
             let mut corrupt = 0;
@@ -558,7 +575,9 @@ fn cache_command(what: CacheCommand) -> anyhow::Result<i32> {
             Ok(if corrupt > 0 { 1 } else { 0 })
         }
         CacheCommand::Clear { dir, kind } => {
-            let root = cache_root(&dir);
+            let Some(root) = existing_cache(&dir, "clear")? else {
+                return Ok(0);
+            };
             let r = cache::clear(&root, kind.as_deref())?;
             println!(
                 "removed {} entries and {} leftovers ({:.1} MB){}",
