@@ -175,6 +175,103 @@ fn a_failed_job_exits_1_and_the_others_are_written() {
     let manifest = manifest(&out);
     assert_eq!(manifest["jobs"]["failed"], 1, "{manifest}");
     assert_eq!(manifest["jobs"]["ok"], 1, "{manifest}");
+    // `status` reads the same folder: one done, one failed with its error, exit 1; per
+    // shard of two, each shard holds one of them.
+    let st = railimpact(
+        &["status", out.to_str().unwrap(), "--shards", "2"],
+        &dir.path().join("cache"),
+    );
+    let text = String::from_utf8_lossy(&st.stdout);
+    assert_eq!(st.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("2 jobs, 1 done, 1 failed, 0 pending"),
+        "{text}"
+    );
+    assert!(
+        text.contains("shard 1/2: 1 jobs") && text.contains("shard 2/2: 1 jobs"),
+        "{text}"
+    );
+    let failed: Vec<&str> = text.lines().filter(|l| l.starts_with("failed ")).collect();
+    assert_eq!(failed.len(), 1, "{text}");
+    assert!(
+        failed[0].len() > "failed  ".len() + 20,
+        "the error is shown: {text}"
+    );
+    assert!(text.trim_end().ends_with("incomplete"), "{text}");
+}
+
+#[test]
+fn status_follows_a_sharded_run_to_completion() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    fs::write(&study, LUMPED).unwrap();
+    let (out, cache) = (dir.path().join("out"), dir.path().join("cache"));
+    let run = |shard: &str| {
+        let r = railimpact(
+            &[
+                "run",
+                study.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--shard",
+                shard,
+            ],
+            &cache,
+        );
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+    };
+    let status = |cache: &std::path::Path| {
+        let st = railimpact(&["status", out.to_str().unwrap(), "--shards", "2"], cache);
+        (
+            st.status.code(),
+            String::from_utf8_lossy(&st.stdout).into_owned(),
+        )
+    };
+    // Not a results folder: exit 2 naming it.
+    let st = railimpact(&["status", dir.path().to_str().unwrap()], &cache);
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("study.resolved.toml"));
+    run("1/2");
+    let (code, text) = status(&cache);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(
+        text.contains("2 jobs, 1 done, 0 failed, 1 pending"),
+        "{text}"
+    );
+    assert!(
+        text.contains("shard 1/2: 1 jobs, 1 done")
+            && text.contains("shard 2/2: 1 jobs, 0 done, 0 failed, 1 pending"),
+        "{text}"
+    );
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("pending ")).count(),
+        1,
+        "{text}"
+    );
+    // The lumped track's Green's set is shared by both speeds: in the run's cache, nothing
+    // is missing; an empty cache lacks it.
+    assert!(!text.contains("missing cache entry"), "{text}");
+    let empty = dir.path().join("empty-cache");
+    fs::create_dir(&empty).unwrap();
+    let (_, text) = status(&empty);
+    assert!(text.contains("missing cache entry green/"), "{text}");
+    run("2/2");
+    let (code, text) = status(&cache);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(
+        text.contains("2 jobs, 2 done, 0 failed, 0 pending"),
+        "{text}"
+    );
+    assert!(
+        text.trim_end().ends_with("complete") && !text.contains("incomplete"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -29,6 +29,10 @@ enum Command {
     /// Parse and validate a study file, read its input files, estimate its resources and
     /// list its jobs; runs nothing.
     Check(CheckArgs),
+    /// How far a run has got: jobs done, failed (with the error) and pending against the
+    /// study, per shard, and the cache entries still missing; exit 0 when complete, 1
+    /// otherwise.
+    Status(StatusArgs),
     /// Track model outputs.
     Track {
         #[command(subcommand)]
@@ -98,6 +102,20 @@ struct RunArgs {
     /// Treat warnings (fields the chosen models ignore) as errors (exit 2).
     #[arg(long)]
     deny_warnings: bool,
+}
+
+#[derive(Debug, Args)]
+struct StatusArgs {
+    /// The results folder of `railimpact run` (its study.resolved.toml names the study).
+    results_dir: PathBuf,
+    /// Also count per shard of a run split into this many (`run --shard I/N`).
+    #[arg(long, value_name = "N")]
+    shards: Option<usize>,
+    /// List every pending job (default: the first 20).
+    #[arg(long)]
+    all: bool,
+    #[command(flatten)]
+    cache: CacheDir,
 }
 
 #[derive(Debug, Args)]
@@ -333,6 +351,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         Command::Run(a) => run(a),
         Command::Check(a) => check(a),
+        Command::Status(a) => status(a),
         Command::Plot { results_dir, dir } => {
             let opts = railimpact::plot::PlotOptions {
                 cache_root: Some(cache_root(&dir)),
@@ -513,6 +532,70 @@ fn receptance(a: ReceptanceArgs) -> anyhow::Result<i32> {
         None => write_csv(std::io::stdout().lock(), &cols)?,
     }
     Ok(0)
+}
+
+/// `railimpact status`: prints the report of [`engine::status`]; exit 0 when complete.
+fn status(a: StatusArgs) -> anyhow::Result<i32> {
+    let root = cache_root(&a.cache);
+    let cache = if root.is_dir() {
+        Cache::open(&root)?
+    } else {
+        Cache::disabled()
+    };
+    let r = engine::status(&a.results_dir, a.shards, &cache)?;
+    let c = &r.all;
+    println!(
+        "study `{}`: {} jobs, {} done, {} failed, {} pending",
+        r.study, c.total, c.done, c.failed, c.pending
+    );
+    for (i, s) in r.shards.iter().enumerate() {
+        println!(
+            "  shard {}/{}: {} jobs, {} done, {} failed, {} pending",
+            i + 1,
+            r.shards.len(),
+            s.total,
+            s.done,
+            s.failed,
+            s.pending
+        );
+    }
+    for (id, e) in &r.failed {
+        println!("failed  {id}: {e}");
+    }
+    let shown = if a.all {
+        r.pending.len()
+    } else {
+        r.pending.len().min(20)
+    };
+    for id in &r.pending[..shown] {
+        println!("pending {id}");
+    }
+    if shown < r.pending.len() {
+        println!(
+            "… {} more pending (--all lists them)",
+            r.pending.len() - shown
+        );
+    }
+    if !r.pending.is_empty() {
+        if cache.root().is_none() {
+            println!(
+                "cache {}: not there yet; every entry will be built",
+                root.display()
+            );
+        }
+        for m in &r.missing_cache {
+            println!("missing cache entry {m}");
+        }
+    }
+    println!(
+        "{}",
+        if r.complete() {
+            "complete"
+        } else {
+            "incomplete"
+        }
+    );
+    Ok(if r.complete() { 0 } else { 1 })
 }
 
 fn cache_command(what: CacheCommand) -> anyhow::Result<i32> {

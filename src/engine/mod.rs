@@ -7,6 +7,7 @@
 //!     resource estimate (estimate.rs) ─► refuse above the limits (nothing written)
 //!   run_plan: jobs (study order) ─► shard I/N: index % N == I − 1
 //!   <out>/study.resolved.toml            (atomic; paths absolute)
+//!   <out>/study.source.toml              (atomic; the study as written, for `status`)
 //!   store::completed_jobs(out) ─► skip the jobs already ok (failed ones run again)
 //!   rayon pool of `threads` ─► schedule.rs: group by Green's set, build once, run jobs
 //!       each job ─► job.rs ─► store::write_job_part (at once: a kill loses no finished job)
@@ -42,10 +43,12 @@ mod job;
 pub mod preflight;
 mod progress;
 mod schedule;
+pub mod status;
 mod threads;
 
 pub use estimate::{Estimate, Limits, MemoryLimit};
 pub use preflight::{plan_study, Plan, PlanOptions};
+pub use status::{status, StatusReport};
 pub use threads::{available_threads, cap_threads, cpus_available};
 
 use std::path::PathBuf;
@@ -131,6 +134,11 @@ pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result
     let resolved_path = out.join("study.resolved.toml");
     if std::fs::read_to_string(&resolved_path).ok().as_deref() != Some(resolved.as_str()) {
         store::write_text_atomic(&resolved_path, &resolved)?;
+    }
+    let source = status::source_text(loaded)?;
+    let source_path = out.join(status::SOURCE_FILE);
+    if std::fs::read_to_string(&source_path).ok().as_deref() != Some(source.as_str()) {
+        store::write_text_atomic(&source_path, &source)?;
     }
 
     let done = store::completed_jobs(out)?;

@@ -170,6 +170,38 @@ impl Base {
     }
 }
 
+/// The cache key of a 3-D crossing: its surface before the design, the dip angle it is
+/// designed for, the wheel and the Hertz law of the trajectory.
+fn key_of(study: &StudyFile, base: &Base, wheel: &Profile) -> crate::cache::CacheKey {
+    let (c, v) = (&study.crossing, &study.vehicle);
+    let inputs = serde_json::json!({
+        "surface": base.cache_inputs(),
+        "target_dip_mrad": (c.kind == CrossingKind::Generic).then_some(c.dip_angle_mrad),
+        "wheel": crate::contact::profile_fingerprint(wheel),
+        "wheel_radius_mm": v.wheel_radius_mm,
+        "lateral_shift_mm": v.lateral_shift_mm,
+        "static_load_kn": v.static_load_kn,
+        "hertz_stiffness_kn_per_mm": study.contact.hertz_stiffness_kn_per_mm,
+        "dx_m": 1e-3,
+    });
+    crate::cache::CacheKey::new(CACHE_KIND, CROSSING_FORMAT_VERSION, inputs)
+}
+
+/// The cache key of the 3-D crossing of `study` (generic or measured; an input error for
+/// `profile-1d`, which is not cached), without building it.
+pub fn cache_key(study: &StudyFile, dir: &Path, origin: &str) -> Result<crate::cache::CacheKey> {
+    if study.crossing.kind == CrossingKind::Profile1d {
+        return Err(Error::input(
+            origin,
+            "crossing.kind",
+            "a profile-1d crossing is not cached",
+        ));
+    }
+    let base = Base::of(study, dir, origin)?;
+    let wheel = wheel_profile(study, dir, origin)?;
+    Ok(key_of(study, &base, &wheel))
+}
+
 impl JobCrossing {
     /// The crossing of a resolved job (`dir` = the study's folder, `origin` its file).
     pub fn from_study(study: &StudyFile, dir: &Path, origin: &str) -> Result<Self> {
@@ -246,17 +278,7 @@ impl JobCrossing {
         }
         let base = Base::of(study, dir, origin)?;
         let wheel = wheel_profile(study, dir, origin)?;
-        let inputs = serde_json::json!({
-            "surface": base.cache_inputs(),
-            "target_dip_mrad": (c.kind == CrossingKind::Generic).then_some(c.dip_angle_mrad),
-            "wheel": crate::contact::profile_fingerprint(&wheel),
-            "wheel_radius_mm": v.wheel_radius_mm,
-            "lateral_shift_mm": v.lateral_shift_mm,
-            "static_load_kn": v.static_load_kn,
-            "hertz_stiffness_kn_per_mm": study.contact.hertz_stiffness_kn_per_mm,
-            "dx_m": 1e-3,
-        });
-        let key = crate::cache::CacheKey::new(CACHE_KIND, CROSSING_FORMAT_VERSION, inputs);
+        let key = key_of(study, &base, &wheel);
         let (bytes, outcome) = cache.get_or_build(&key, || {
             Ok(Self::from_base(study, &base, wheel.clone(), origin)?.to_bytes())
         })?;

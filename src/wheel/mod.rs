@@ -75,6 +75,15 @@ pub fn cache_inputs(section: &WheelSection, settings: &ModalSettings) -> serde_j
     serde_json::json!({ "section": s, "modal": settings, "material": STEEL })
 }
 
+/// The cache key of a section's modal model.
+pub fn cache_key(section: &WheelSection, settings: &ModalSettings) -> CacheKey {
+    CacheKey::new(
+        CACHE_KIND,
+        WHEEL_FORMAT_VERSION,
+        cache_inputs(section, settings),
+    )
+}
+
 /// The modal model of a section, from the cache or computed (and then stored).
 pub fn load_or_build(
     cache: &Cache,
@@ -82,11 +91,7 @@ pub fn load_or_build(
     settings: &ModalSettings,
     file: &str,
 ) -> Result<(Arc<WheelModes>, Outcome)> {
-    let key = CacheKey::new(
-        CACHE_KIND,
-        WHEEL_FORMAT_VERSION,
-        cache_inputs(section, settings),
-    );
+    let key = cache_key(section, settings);
     let (bytes, outcome) = cache.get_or_build(&key, || {
         Ok(modal_analysis(section, settings, &STEEL, file)?.to_bytes())
     })?;
