@@ -25,6 +25,10 @@ pub struct StudyFile {
     pub contact: ContactConfig,
     pub simulation: SimulationConfig,
     pub noise: super::noise::NoiseConfig,
+    /// The passing train of the pass-by noise (`train.rs`). Not serialised when default,
+    /// so the default train leaves every job id as it was.
+    #[serde(skip_serializing_if = "super::train::TrainConfig::is_default")]
+    pub train: super::train::TrainConfig,
 }
 
 /// `[study]`: naming and the single-job values of the grid shorthands.

@@ -45,6 +45,7 @@ pub(crate) fn validate_consistency(study: &StudyFile, origin: &str) -> Result<()
     check_track_and_section(study).map_err(with_origin)?;
     check_time_and_green(study).map_err(with_origin)?;
     check_models(study).map_err(with_origin)?;
+    study.train.resolve(origin)?;
     Ok(())
 }
 
