@@ -16,6 +16,8 @@
 //! - [`rolling`]: rolling noise of a train (two axles per 20 m car) and the CNOSSOS-type
 //!   transfer functions; [`impact`]: impact noise of one wheel over the fast time constant.
 //! - [`config`]: the proposed `[noise]` table ([`NoiseConfig`]) and its SI form.
+//! - [`passby`]: impact noise as heard: the pass-by of a train (`[train]`), L_AF(t),
+//!   L_AF,max, SEL, L_Aeq, the impacts' prominence and impulsiveness (NT ACOU 112).
 //! - [`job`]: the stage per job: [`NoisePrep`] once per group (track sources, rolling
 //!   transfer, roughness, the impact chain's per-bin factors), then
 //!   [`NoisePrep::impact`] / [`NoisePrep::rolling`] per job; [`rows`]: [`spectra_rows`] for
@@ -37,6 +39,7 @@ pub mod decay;
 pub mod impact;
 pub mod iso3095;
 pub mod job;
+pub mod passby;
 pub mod propagation;
 pub mod radiation;
 pub mod rolling;
