@@ -58,7 +58,7 @@ pub fn rate_onset(laf_db: &[f64], h_s: f64, max_index: usize, earliest: usize) -
     }
     let ld = laf_db[max_index] - laf_db[start];
     let duration = (max_index - start) as f64 * h_s;
-    if start == max_index || !(ld > 0.0) {
+    if start == max_index || ld.is_nan() || ld <= 0.0 {
         return Impulsiveness {
             level_difference_db: 0.0,
             onset_rate_db_per_s: 0.0,
