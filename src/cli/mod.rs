@@ -10,6 +10,7 @@ use railimpact::track::TrackModel;
 use railimpact::Error;
 use std::path::{Path, PathBuf};
 
+mod calibrate;
 mod geometry;
 mod noise;
 mod wheel;
@@ -124,6 +125,9 @@ const CHECK_LISTING: usize = 1000;
 enum TrackCommand {
     /// Point (or cross) receptance of the study's track on a frequency grid.
     Receptance(ReceptanceArgs),
+    /// Fit `[track]` fields to measured point and transfer responses (least squares on the
+    /// log magnitude, one-third octave weighted); standard errors, fitted table, figure.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 #[derive(Debug, Args)]
@@ -327,6 +331,9 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<i32> {
         Command::Track {
             what: TrackCommand::Receptance(a),
         } => receptance(a),
+        Command::Track {
+            what: TrackCommand::Calibrate(a),
+        } => calibrate::calibrate(a),
         Command::Wheel {
             what: WheelCommand::Modes(a),
         } => wheel::modes(a),

@@ -37,6 +37,7 @@
 //! All figures share one style ([`style`]); each figure is one small file.
 
 pub mod axis;
+pub mod calibration;
 pub mod canvas;
 pub mod chart;
 pub mod crossing;

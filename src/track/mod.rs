@@ -1,7 +1,9 @@
 //! The track model (docs/model.md §2): Rayleigh–Timoshenko rail elements with a section that
-//! varies through the crossing panel, discrete supports, receptances by banded LU.
+//! varies through the crossing panel, discrete supports, receptances by banded LU,
+//! and the calibration of its fields against measured responses ([`calibrate`]).
 
 pub mod banded;
+pub mod calibrate;
 pub mod element;
 pub mod model;
 pub mod section;
