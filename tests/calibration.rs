@@ -98,7 +98,10 @@ fn fit_short(sigma_db: f64, seed: u64, phase: bool) -> Fit {
     };
     let responses = vec![
         (synthetic_measured(&truth, p, &freqs, sigma_db, seed), p),
-        (synthetic_measured(&truth, t, &freqs, sigma_db, seed + 1000), t),
+        (
+            synthetic_measured(&truth, t, &freqs, sigma_db, seed + 1000),
+            t,
+        ),
     ];
     calibrate::calibrate(&Calibration {
         track: &start,
@@ -139,7 +142,10 @@ fn noisy_data_give_back_the_known_values_within_their_standard_errors() {
         for (i, (name, v)) in TRUE.iter().enumerate() {
             let se = fit.standard_error(i);
             let rel = fit.uncertainty.relative_se(i);
-            assert!(rel > 0.0 && rel < 0.2, "seed {seed}, {name}: relative SE {rel}");
+            assert!(
+                rel > 0.0 && rel < 0.2,
+                "seed {seed}, {name}: relative SE {rel}"
+            );
             let z = (fit.values[i] - v) / se;
             assert!(
                 z.abs() < 3.0,
@@ -214,7 +220,10 @@ fn a_field_the_response_does_not_depend_on_is_not_identifiable() {
     }
     assert!((fit.values[0] / 120.0 - 1.0).abs() < 3.0 * fit.uncertainty.relative_se(0));
     let toml = calibrate::fitted_toml(&fit, "test.toml").unwrap();
-    assert!(toml.contains("panel_sleeper_mass_kg = 300.000000, NOT IDENTIFIABLE"), "{toml}");
+    assert!(
+        toml.contains("panel_sleeper_mass_kg = 300.000000, NOT IDENTIFIABLE"),
+        "{toml}"
+    );
 }
 
 /// One factorisation per frequency serves every response: the responses of one call equal
@@ -238,7 +247,9 @@ fn responses_of_one_call_equal_separate_calls() {
     assert_eq!(both[0], one[0]);
     assert_eq!(both[1], two[0]);
     // Accelerance = −ω² α of the receptance the track model gives.
-    let alpha = track.receptance(2.0 * std::f64::consts::PI * f2[3], 0.6, -0.3).unwrap();
+    let alpha = track
+        .receptance(2.0 * std::f64::consts::PI * f2[3], 0.6, -0.3)
+        .unwrap();
     let om = 2.0 * std::f64::consts::PI * f2[3];
     assert!((both[1][3] - (-om * om) * alpha).norm() < 1e-12 * both[1][3].norm());
 }
@@ -315,7 +326,13 @@ fn bad_measured_files_exit_2_naming_the_file_and_column() {
         fs::write(&path, text).unwrap();
         let (code, _, err) = run(
             dir.path(),
-            &["track", "calibrate", &study, "--measured", path.to_str().unwrap()],
+            &[
+                "track",
+                "calibrate",
+                &study,
+                "--measured",
+                path.to_str().unwrap(),
+            ],
         );
         assert_eq!(code, Some(2), "{name}: {err}");
         for w in want {
@@ -345,7 +362,11 @@ fn bad_measured_files_exit_2_naming_the_file_and_column() {
         ],
     );
     assert_eq!(code, Some(2), "{err}");
-    for w in ["nan.parquet", "row 2, column magnitude_db", "not a finite number"] {
+    for w in [
+        "nan.parquet",
+        "row 2, column magnitude_db",
+        "not a finite number",
+    ] {
         assert!(err.contains(w), "`{w}` not in {err}");
     }
     // magnitude_db without a stated quantity.
@@ -353,10 +374,19 @@ fn bad_measured_files_exit_2_naming_the_file_and_column() {
     fs::write(&db, "freq_hz,magnitude_db\n10,-160\n20,-161\n").unwrap();
     let (code, _, err) = run(
         dir.path(),
-        &["track", "calibrate", &study, "--measured", db.to_str().unwrap()],
+        &[
+            "track",
+            "calibrate",
+            &study,
+            "--measured",
+            db.to_str().unwrap(),
+        ],
     );
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("db.csv") && err.contains("--quantity"), "{err}");
+    assert!(
+        err.contains("db.csv") && err.contains("--quantity"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -366,8 +396,19 @@ fn a_start_value_outside_its_bounds_exits_2_naming_the_field() {
     let (code, _, err) = run(
         dir.path(),
         &[
-            "track", "receptance", &study, "--x", "0", "--fmin", "20", "--fmax", "2000", "--n",
-            "40", "--out", rec.to_str().unwrap(),
+            "track",
+            "receptance",
+            &study,
+            "--x",
+            "0",
+            "--fmin",
+            "20",
+            "--fmax",
+            "2000",
+            "--n",
+            "40",
+            "--out",
+            rec.to_str().unwrap(),
         ],
     );
     assert_eq!(code, Some(0), "{err}");
@@ -388,7 +429,12 @@ fn a_start_value_outside_its_bounds_exits_2_naming_the_field() {
         ],
     );
     assert_eq!(code, Some(2), "{err}");
-    for w in ["s.toml", "track.pad_stiffness_kn_per_mm", "start value 60", "outside its bounds"] {
+    for w in [
+        "s.toml",
+        "track.pad_stiffness_kn_per_mm",
+        "start value 60",
+        "outside its bounds",
+    ] {
         assert!(err.contains(w), "`{w}` not in {err}");
     }
 }
@@ -408,8 +454,19 @@ fn the_receptance_table_is_accepted_and_the_fit_writes_its_table_and_figure() {
     let (code, _, err) = run(
         dir.path(),
         &[
-            "track", "receptance", truth.to_str().unwrap(), "--x", "0", "--fmin", "20",
-            "--fmax", "2000", "--n", "60", "--out", rec.to_str().unwrap(),
+            "track",
+            "receptance",
+            truth.to_str().unwrap(),
+            "--x",
+            "0",
+            "--fmin",
+            "20",
+            "--fmax",
+            "2000",
+            "--n",
+            "60",
+            "--out",
+            rec.to_str().unwrap(),
         ],
     );
     assert_eq!(code, Some(0), "{err}");
@@ -432,18 +489,30 @@ fn the_receptance_table_is_accepted_and_the_fit_writes_its_table_and_figure() {
         ],
     );
     assert_eq!(code, Some(0), "{err}\n{stdout}");
-    assert!(stdout.contains("residual per one-third octave band"), "{stdout}");
+    assert!(
+        stdout.contains("residual per one-third octave band"),
+        "{stdout}"
+    );
     let text = fs::read_to_string(&out).unwrap();
     let table: toml::Value = toml::from_str(&text).unwrap();
-    let k = table["track"]["pad_stiffness_kn_per_mm"].as_float().unwrap();
+    let k = table["track"]["pad_stiffness_kn_per_mm"]
+        .as_float()
+        .unwrap();
     assert!((k / 90.0 - 1.0).abs() < 1e-4, "{k}");
     // The fitted table is a valid [track] table of a study.
     let again = dir.path().join("again.toml");
-    fs::write(&again, format!("[study]\nname = \"again\"\n[simulation]\nsection_length_m = 1.0\n{text}")).unwrap();
+    fs::write(
+        &again,
+        format!("[study]\nname = \"again\"\n[simulation]\nsection_length_m = 1.0\n{text}"),
+    )
+    .unwrap();
     let (code, _, err) = run(dir.path(), &["check", again.to_str().unwrap()]);
     assert_eq!(code, Some(0), "{err}");
     for ext in ["png", "svg"] {
-        assert!(dir.path().join(format!("fitted.{ext}")).is_file(), "fitted.{ext}");
+        assert!(
+            dir.path().join(format!("fitted.{ext}")).is_file(),
+            "fitted.{ext}"
+        );
     }
 }
 
@@ -473,8 +542,8 @@ fn example_text(cfg: &TrackConfig, x: f64, xr: f64, seed: u64) -> String {
         x_response: xr,
         quantity: Quantity::Mobility,
     };
-    let shape = SectionShape::from_config(cfg, Path::new("studies"), "studies/calibration.toml")
-        .unwrap();
+    let shape =
+        SectionShape::from_config(cfg, Path::new("studies"), "studies/calibration.toml").unwrap();
     let track = response::track_of(cfg, &shape).unwrap();
     let h = response::responses(&track, &response::Grid::new(&[&freqs]), &[at])
         .unwrap()
@@ -521,6 +590,10 @@ fn worked_example_data_are_the_model_plus_seeded_noise() {
             fs::write(&path, &text).unwrap();
         }
         let committed = fs::read_to_string(&path).unwrap();
-        assert!(committed == text, "{} differs from the model + noise", path.display());
+        assert!(
+            committed == text,
+            "{} differs from the model + noise",
+            path.display()
+        );
     }
 }

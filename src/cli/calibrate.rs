@@ -221,7 +221,9 @@ fn report(fit: &Fit, elapsed_s: f64) -> String {
             );
         }
     }
-    let ids: Vec<usize> = (0..fit.params.len()).filter(|&i| u.identifiable[i]).collect();
+    let ids: Vec<usize> = (0..fit.params.len())
+        .filter(|&i| u.identifiable[i])
+        .collect();
     if ids.len() > 1 {
         let _ = writeln!(s, "\ncorrelations of the identifiable fields:");
         for &i in &ids {
@@ -241,7 +243,11 @@ fn report(fit: &Fit, elapsed_s: f64) -> String {
             r.at.x_excitation,
             r.at.x_response
         );
-        let _ = writeln!(s, "{:>10} {:>7} {:>12} {:>12}", "band Hz", "points", "rms dB", "rms phase °");
+        let _ = writeln!(
+            s,
+            "{:>10} {:>7} {:>12} {:>12}",
+            "band Hz", "points", "rms dB", "rms phase °"
+        );
         for b in &r.bands {
             let ph = b
                 .rms_phase_deg

@@ -19,11 +19,23 @@ use crate::{Error, Result};
 pub const SIZE: (u32, u32) = (1100, 900);
 
 fn level(f: &[f64], h: &[C64]) -> Vec<(f64, f64)> {
-    f.iter().zip(h).map(|(&f, h)| (f, 20.0 * h.norm().log10())).collect()
+    f.iter()
+        .zip(h)
+        .map(|(&f, h)| (f, 20.0 * h.norm().log10()))
+        .collect()
 }
 
+/// (f, phase in degrees), the line broken (a NaN point) where the phase wraps past ±180°.
 fn phase(f: &[f64], h: &[C64]) -> Vec<(f64, f64)> {
-    f.iter().zip(h).map(|(&f, h)| (f, h.arg().to_degrees())).collect()
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(f.len());
+    for (&f, h) in f.iter().zip(h) {
+        let p = h.arg().to_degrees();
+        if out.last().is_some_and(|&(_, q)| (p - q).abs() > 180.0) {
+            out.push((f, f64::NAN));
+        }
+        out.push((f, p));
+    }
+    out
 }
 
 /// The figure of `fit`.

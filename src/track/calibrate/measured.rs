@@ -186,9 +186,8 @@ fn read_csv(path: &Path) -> Result<Cells> {
     ];
     const SPEC: Spec = Spec::new(&COLUMNS, 2).other_columns_skipped();
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Error::input(&file, "", format!("cannot read the measured response: {e}"))
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::input(&file, "", format!("cannot read the measured response: {e}")))?;
     let t = csv::parse(&text, &file, &SPEC)?;
     let columns = NAMES
         .iter()
@@ -220,10 +219,7 @@ fn read_parquet(path: &Path) -> Result<Cells> {
         let batch = batch.map_err(|e| bad(format!("not readable: {e}")))?;
         let schema = batch.schema();
         for (k, field) in schema.fields().iter().enumerate() {
-            let Some(&name) = NAMES
-                .iter()
-                .find(|n| n.eq_ignore_ascii_case(field.name()))
-            else {
+            let Some(&name) = NAMES.iter().find(|n| n.eq_ignore_ascii_case(field.name())) else {
                 continue;
             };
             let a = batch.column(k);
@@ -268,7 +264,11 @@ fn interpret(c: &Cells, stated: Option<Quantity>) -> Result<Measured> {
     // Every present cell finite (the CSV reader refuses NaN already; Parquet may hold it).
     for (name, col) in &c.columns {
         if let Some(i) = col.iter().position(|v| v.is_some_and(|v| !v.is_finite())) {
-            return Err(c.err(i, name, format!("{} is not a finite number", col[i].unwrap())));
+            return Err(c.err(
+                i,
+                name,
+                format!("{} is not a finite number", col[i].unwrap()),
+            ));
         }
     }
     let f = c.values("freq_hz")?;

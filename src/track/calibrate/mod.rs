@@ -143,7 +143,9 @@ pub fn band_residuals(model: &[C64], m: &Measured) -> Vec<BandResidual> {
     let mut i = 0;
     while i < bands.len() {
         let b = bands[i];
-        let end = (i..bands.len()).find(|&k| bands[k] != b).unwrap_or(bands.len());
+        let end = (i..bands.len())
+            .find(|&k| bands[k] != b)
+            .unwrap_or(bands.len());
         let n = end - i;
         let mag: f64 = (i..end)
             .map(|k| (20.0 * (model[k].norm() / m.magnitude[k]).log10()).powi(2))
@@ -235,7 +237,11 @@ pub fn calibrate(c: &Calibration) -> Result<Fit> {
     let names: Vec<&str> = params.iter().map(|p| p.field.name).collect();
     let uncertainty = stats::uncertainty(&j, &problem.weights, &r, &names)?;
     let values: Vec<f64> = q.iter().map(|q| q.exp()).collect();
-    let at_bound = params.iter().zip(&values).map(|(p, &v)| p.at_bound(v)).collect();
+    let at_bound = params
+        .iter()
+        .zip(&values)
+        .map(|(p, &v)| p.at_bound(v))
+        .collect();
     let start_model = problem.model(&q0)?;
     let fitted_model = problem.model(&q)?;
     let responses = c

@@ -122,7 +122,11 @@ impl<'a> Problem<'a> {
     }
 
     pub fn q_of_u(&self, u: &[f64]) -> Vec<f64> {
-        self.params.iter().zip(u).map(|(p, &u)| p.q_of_u(u)).collect()
+        self.params
+            .iter()
+            .zip(u)
+            .map(|(p, &u)| p.q_of_u(u))
+            .collect()
     }
 
     /// (J_q, r) at u, cached for the gradient and Hessian of one point.

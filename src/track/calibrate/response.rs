@@ -32,7 +32,10 @@ pub struct Grid {
 
 impl Grid {
     pub fn new(per_response: &[&[f64]]) -> Self {
-        let mut all: Vec<f64> = per_response.iter().flat_map(|f| f.iter().copied()).collect();
+        let mut all: Vec<f64> = per_response
+            .iter()
+            .flat_map(|f| f.iter().copied())
+            .collect();
         all.sort_by(f64::total_cmp);
         all.dedup();
         let index = per_response
@@ -108,11 +111,13 @@ pub fn responses(track: &TrackModel, grid: &Grid, at: &[Positions]) -> Result<Ve
                 p.quantity.from_receptance(per_freq[i][k], om)
             })
             .collect();
-        if let Some(bad) = v.iter().position(|h| !h.norm().is_finite() || h.norm() == 0.0) {
+        if let Some(bad) = v
+            .iter()
+            .position(|h| !h.norm().is_finite() || h.norm() == 0.0)
+        {
             return Err(Error::Numerical(format!(
                 "track response {k} is {} at {} Hz",
-                v[bad],
-                grid.freq_hz[grid.index[k][bad]]
+                v[bad], grid.freq_hz[grid.index[k][bad]]
             )));
         }
         out.push(v);

@@ -168,4 +168,3 @@ pub fn minimise(problem: &Problem, u0: &[f64]) -> Result<(Vec<f64>, Method, u64)
         .ok_or_else(|| Error::Numerical("Nelder–Mead returned no point".into()))?;
     Ok((u, Method::NelderMead, st.get_iter()))
 }
-

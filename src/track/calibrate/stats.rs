@@ -67,18 +67,15 @@ fn sym_eigen(a: &[Vec<f64>]) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
     let s = e.S().column_vector();
     let u = e.U();
     let vals = (0..n).map(|i| s[i]).collect();
-    let vecs = (0..n).map(|k| (0..n).map(|i| u[(i, k)]).collect()).collect();
+    let vecs = (0..n)
+        .map(|k| (0..n).map(|i| u[(i, k)]).collect())
+        .collect();
     Ok((vals, vecs))
 }
 
 /// The uncertainty from the Jacobian columns `j` (∂r/∂q_i), the weights and the
 /// residuals at the optimum; `names` name the fields in the reasons.
-pub fn uncertainty(
-    j: &[Vec<f64>],
-    w: &[f64],
-    r: &[f64],
-    names: &[&str],
-) -> Result<Uncertainty> {
+pub fn uncertainty(j: &[Vec<f64>], w: &[f64], r: &[f64], names: &[&str]) -> Result<Uncertainty> {
     let p = j.len();
     let n = r.len();
     let a = super::problem::gram(j, w);
@@ -104,7 +101,9 @@ pub fn uncertainty(
         let lmax = vals.iter().copied().fold(0.0, f64::max);
         for (lam, v) in vals.iter().zip(&vecs) {
             if *lam < RCOND * lmax {
-                let group: Vec<usize> = (0..keep.len()).filter(|&k| v[k].abs() > COMPONENT).collect();
+                let group: Vec<usize> = (0..keep.len())
+                    .filter(|&k| v[k].abs() > COMPONENT)
+                    .collect();
                 let names_of: Vec<&str> = group.iter().map(|&k| names[keep[k]]).collect();
                 for &k in &group {
                     identifiable[keep[k]] = false;
@@ -140,14 +139,20 @@ pub fn uncertainty(
                 .sum::<f64>()
                 / (d[keep[x]] * d[keep[y]])
         };
-        let ai: Vec<Vec<f64>> = (0..m).map(|x| (0..m).map(|y| inv(x, y)).collect()).collect();
+        let ai: Vec<Vec<f64>> = (0..m)
+            .map(|x| (0..m).map(|y| inv(x, y)).collect())
+            .collect();
         let bk: Vec<Vec<f64>> = keep
             .iter()
             .map(|&i| keep.iter().map(|&k| b[i][k]).collect())
             .collect();
         let mul = |x: &[Vec<f64>], y: &[Vec<f64>]| -> Vec<Vec<f64>> {
             (0..m)
-                .map(|i| (0..m).map(|k| (0..m).map(|l| x[i][l] * y[l][k]).sum()).collect())
+                .map(|i| {
+                    (0..m)
+                        .map(|k| (0..m).map(|l| x[i][l] * y[l][k]).sum())
+                        .collect()
+                })
                 .collect()
         };
         let c = mul(&mul(&ai, &bk), &ai);
@@ -176,7 +181,9 @@ mod tests {
         // r = J δ + e for a 2-parameter line fit y = a + b x; third column zero.
         let x: Vec<f64> = (0..10).map(|i| i as f64).collect();
         let j = vec![vec![1.0; 10], x.clone(), vec![0.0; 10]];
-        let r: Vec<f64> = (0..10).map(|i| if i % 2 == 0 { 0.1 } else { -0.1 }).collect();
+        let r: Vec<f64> = (0..10)
+            .map(|i| if i % 2 == 0 { 0.1 } else { -0.1 })
+            .collect();
         let w = vec![1.0; 10];
         let u = uncertainty(&j, &w, &r, &["a", "b", "c"]).unwrap();
         assert_eq!(u.identifiable, vec![true, true, false]);
@@ -184,12 +191,20 @@ mod tests {
         // s²(JᵀJ)⁻¹: Var(b) = s²/Σ(x − x̄)².
         let s2 = 0.1f64 * 0.1 * 10.0 / 8.0;
         let sxx: f64 = x.iter().map(|v| (v - 4.5).powi(2)).sum();
-        assert!((u.covariance[1][1] - s2 / sxx).abs() < 1e-12, "{:?}", u.covariance);
+        assert!(
+            (u.covariance[1][1] - s2 / sxx).abs() < 1e-12,
+            "{:?}",
+            u.covariance
+        );
         assert!(u.covariance[2][2].is_nan());
         // Two equal columns: only their sum is determined.
         let j = vec![x.clone(), x.clone(), vec![1.0; 10]];
         let u = uncertainty(&j, &w, &r, &["a", "b", "c"]).unwrap();
         assert_eq!(u.identifiable, vec![false, false, true]);
-        assert!(u.why_not[0].contains("combination of a, b"), "{}", u.why_not[0]);
+        assert!(
+            u.why_not[0].contains("combination of a, b"),
+            "{}",
+            u.why_not[0]
+        );
     }
 }
