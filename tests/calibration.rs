@@ -134,6 +134,7 @@ fn noise_free_data_give_back_the_known_values_within_half_a_percent() {
 
 #[test]
 fn noisy_data_give_back_the_known_values_within_their_standard_errors() {
+    let mut z2 = Vec::new();
     for seed in [1, 2, 3, 4] {
         let fit = fit_short(1.0, seed, false);
         let s = fit.uncertainty.s2.sqrt();
@@ -152,8 +153,18 @@ fn noisy_data_give_back_the_known_values_within_their_standard_errors() {
                 "seed {seed}, {name}: fitted {} ± {se} for {v} (z = {z:.2})",
                 fit.values[i]
             );
+            z2.push(z * z);
         }
     }
+    // The errors are as large as the standard errors say, not much smaller: the RMS of
+    // the 16 normalised errors is 1 within its sampling spread (χ² with 16 degrees of
+    // freedom: 0.62 … 1.37 at 95 %; 1.07 for these seeds, 0.44 with the covariance's
+    // sandwich replaced by s²(JᵀWJ)⁻¹).
+    let rms = (z2.iter().sum::<f64>() / z2.len() as f64).sqrt();
+    assert!(
+        (0.6..1.6).contains(&rms),
+        "RMS of the normalised errors {rms}"
+    );
 }
 
 #[test]

@@ -125,13 +125,16 @@ impl Measured {
     }
 }
 
+/// Where a cell is, from its row and column name.
+type Locate = Box<dyn Fn(usize, &str) -> String>;
+
 /// The columns of a table, whatever its format: cells by known name (`None`: absent
 /// column), and where a cell is for errors.
 struct Cells {
     file: String,
     columns: Vec<(&'static str, Vec<Option<f64>>)>,
     /// `line L, column C (name)` or `row R, column name`.
-    at: Box<dyn Fn(usize, &str) -> String>,
+    at: Locate,
 }
 
 impl Cells {

@@ -21,6 +21,9 @@ pub const STEP_FORWARD: f64 = 1e-6;
 /// Step of the central differences at the optimum.
 pub const STEP_CENTRAL: f64 = 1e-4;
 
+/// A linearisation: the point u, the columns ∂r/∂q and the residuals r there.
+type Linearised = (Vec<f64>, Vec<Vec<f64>>, Vec<f64>);
+
 /// Everything a model evaluation needs.
 pub struct Problem<'a> {
     pub base: &'a TrackConfig,
@@ -35,7 +38,7 @@ pub struct Problem<'a> {
     /// Model evaluations so far (one evaluation: every response at every frequency).
     pub evaluations: AtomicUsize,
     /// Last Jacobian (u, J_q, r) for the gradient and Hessian at the same point.
-    last: Mutex<Option<(Vec<f64>, Vec<Vec<f64>>, Vec<f64>)>>,
+    last: Mutex<Option<Linearised>>,
 }
 
 impl<'a> Problem<'a> {

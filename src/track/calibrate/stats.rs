@@ -86,7 +86,7 @@ pub fn uncertainty(j: &[Vec<f64>], w: &[f64], r: &[f64], names: &[&str]) -> Resu
     let mut identifiable = vec![true; p];
     let mut why_not = vec![String::new(); p];
     for i in 0..p {
-        if !(d[i] > FLAT * dmax) {
+        if d[i].is_nan() || d[i] <= FLAT * dmax {
             identifiable[i] = false;
             why_not[i] = "the response does not depend on it".into();
         }
