@@ -111,6 +111,7 @@ fn fit_short(sigma_db: f64, seed: u64, phase: bool) -> Fit {
         bounds: vec![],
         responses,
         phase,
+        nelder_mead: false,
     })
     .unwrap()
 }
@@ -183,18 +184,32 @@ fn the_lumped_track_is_recovered_with_its_phase() {
     );
     let freqs = log_grid(150, 10.0, 1000.0);
     let p = point(0.0, Quantity::Receptance);
-    let fit = calibrate::calibrate(&Calibration {
-        track: &start,
-        study_dir: Path::new("."),
-        origin: "test.toml",
-        fit: vec![],
-        bounds: vec![],
-        responses: vec![(synthetic_measured(&truth, p, &freqs, 0.0, 0), p)],
-        phase: true,
-    })
-    .unwrap();
-    for (v, want) in fit.values.iter().zip([180.0, 90.0, 70.0]) {
-        assert!((v / want - 1.0).abs() < 0.005, "{:?}", fit.values);
+    // The trust region, and the Nelder–Mead fallback on its own.
+    for nelder_mead in [false, true] {
+        let fit = calibrate::calibrate(&Calibration {
+            track: &start,
+            study_dir: Path::new("."),
+            origin: "test.toml",
+            fit: vec![],
+            bounds: vec![],
+            responses: vec![(synthetic_measured(&truth, p, &freqs, 0.0, 0), p)],
+            phase: true,
+            nelder_mead,
+        })
+        .unwrap();
+        let want_method = if nelder_mead {
+            calibrate::Method::NelderMead
+        } else {
+            calibrate::Method::TrustRegion
+        };
+        assert_eq!(fit.method, want_method);
+        for (v, want) in fit.values.iter().zip([180.0, 90.0, 70.0]) {
+            assert!(
+                (v / want - 1.0).abs() < 0.005,
+                "{nelder_mead}: {:?}",
+                fit.values
+            );
+        }
     }
 }
 
@@ -218,6 +233,7 @@ fn a_field_the_response_does_not_depend_on_is_not_identifiable() {
         bounds: vec![],
         responses: vec![(synthetic_measured(&truth, p, &freqs, 1.0, 9), p)],
         phase: false,
+        nelder_mead: false,
     })
     .unwrap();
     assert_eq!(fit.uncertainty.identifiable, vec![true, false, false]);

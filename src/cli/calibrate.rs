@@ -44,6 +44,9 @@ pub struct CalibrateArgs {
     /// Fit the phase as well as the log magnitude.
     #[arg(long)]
     phase: bool,
+    /// Minimise by Nelder–Mead alone (default: trust region, Nelder–Mead as its fallback).
+    #[arg(long)]
+    nelder_mead: bool,
     /// Write the fitted `[track]` table here (TOML).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -130,6 +133,7 @@ pub fn calibrate(a: CalibrateArgs) -> anyhow::Result<i32> {
         bounds,
         responses,
         phase: a.phase,
+        nelder_mead: a.nelder_mead,
     };
     let started = std::time::Instant::now();
     let fit = calibrate::calibrate(&c)?;

@@ -52,6 +52,8 @@ pub struct Calibration<'a> {
     pub responses: Vec<(Measured, Positions)>,
     /// Fit the phase as well as the log magnitude.
     pub phase: bool,
+    /// Minimise by Nelder–Mead alone (else trust region, Nelder–Mead as its fallback).
+    pub nelder_mead: bool,
 }
 
 /// The fit residual of one band of one response.
@@ -230,7 +232,7 @@ pub fn calibrate(c: &Calibration) -> Result<Fit> {
     let q0: Vec<f64> = params.iter().map(|p| p.start.ln()).collect();
     let u0: Vec<f64> = params.iter().map(|p| p.u_of(p.start)).collect();
     let r_start = problem.residuals(&q0)?;
-    let (u, method, iterations) = solve::minimise(&problem, &u0)?;
+    let (u, method, iterations) = solve::minimise(&problem, &u0, c.nelder_mead)?;
     let q = problem.q_of_u(&u);
     let r = problem.residuals(&q)?;
     let j = problem.jacobian(&q, &r, true)?;

@@ -111,9 +111,13 @@ where
     }
 }
 
-/// Minimises ½S from `u0`; returns the best u, the method that found it and its
-/// iterations.
-pub fn minimise(problem: &Problem, u0: &[f64]) -> Result<(Vec<f64>, Method, u64)> {
+/// Minimises ½S from `u0` (by Nelder–Mead alone with `nelder_mead`); returns the best u,
+/// the method that found it and its iterations.
+pub fn minimise(
+    problem: &Problem,
+    u0: &[f64],
+    nelder_mead: bool,
+) -> Result<(Vec<f64>, Method, u64)> {
     let start_cost = argmin::core::CostFunction::cost(&problem, &u0.to_vec())
         .map_err(|e| Error::Numerical(format!("calibration start: {e}")))?;
     if !start_cost.is_finite() {
@@ -130,9 +134,13 @@ pub fn minimise(problem: &Problem, u0: &[f64]) -> Result<(Vec<f64>, Method, u64)
         best: f64::INFINITY,
         since: 0,
     };
-    let tr_result = Executor::new(problem, solver)
-        .configure(|s| s.param(u0.to_vec()).max_iters(MAX_TRUST_REGION_ITERS))
-        .run();
+    let tr_result = if nelder_mead {
+        Err(argmin::core::Error::msg("not used (--nelder-mead)"))
+    } else {
+        Executor::new(problem, solver)
+            .configure(|s| s.param(u0.to_vec()).max_iters(MAX_TRUST_REGION_ITERS))
+            .run()
+    };
     if let Ok(res) = &tr_result {
         let st = &res.state;
         if let Some(u) = st.get_best_param() {
