@@ -15,7 +15,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::sync::OnceLock;
 mod common;
-use common::dip;
+use common::{dip, impact_record};
 
 const ORIGIN: &str = "study.toml";
 const F0: f64 = 1e5;
@@ -66,27 +66,6 @@ fn record(duration: f64, dynamic: impl Fn(f64) -> f64) -> SimulationResult {
         static_load_n: F0,
         ..Default::default()
     }
-}
-
-/// A crossing-like impact 0.36 s record (10 m at 100 km/h): a 0.5 ms half-sine of 80 kN
-/// at 0.18 s followed by a 30 kN, 80 Hz (P2-like) decaying oscillation and a 5 kN,
-/// 1.1 kHz ring-down: content in every band 50 Hz – 10 kHz.
-fn impact_record() -> SimulationResult {
-    record(0.36, |t| {
-        let s = t - 0.18;
-        let pulse = if (0.0..5e-4).contains(&s) {
-            8e4 * (PI * s / 5e-4).sin()
-        } else {
-            0.0
-        };
-        let ring = if s > 0.0 {
-            -3e4 * (-s / 0.01).exp() * (2.0 * PI * 80.0 * s).sin()
-                + 5e3 * (-s / 0.003).exp() * (2.0 * PI * 1100.0 * s).sin()
-        } else {
-            0.0
-        };
-        pulse + ring
-    })
 }
 
 fn k_hertz() -> f64 {

@@ -5,7 +5,6 @@
 //! level, the prominence and impulsiveness of a lone impact — and the `[train]` table's
 //! errors through the study parser.
 
-use railimpact::interaction::SimulationResult;
 use railimpact::noise::passby::weighting::{level_db, time_weighted, TAU_F_S};
 use railimpact::noise::passby::*;
 use railimpact::noise::*;
@@ -14,6 +13,9 @@ use railimpact::track::TrackModel;
 use std::f64::consts::PI;
 use std::path::Path;
 use std::sync::OnceLock;
+
+mod common;
+use common::impact_record;
 
 const ORIGIN: &str = "study.toml";
 
@@ -217,36 +219,6 @@ fn prep() -> &'static NoisePrep {
         let track = TrackModel::from_config(&s.track, Path::new("."), ORIGIN).unwrap();
         NoisePrep::new(&s, &track, &wheel, Path::new("."), ORIGIN).unwrap()
     })
-}
-
-/// A 0.36 s record at 20 µs: a 0.5 ms, 80 kN half-sine at 0.18 s and two ring-downs.
-fn impact_record() -> SimulationResult {
-    let dt = 20e-6;
-    let f0 = 1e5;
-    let n = (0.36 / dt) as usize;
-    let force_n = (0..n)
-        .map(|i| {
-            let s = i as f64 * dt - 0.18;
-            let pulse = if (0.0..5e-4).contains(&s) {
-                8e4 * (PI * s / 5e-4).sin()
-            } else {
-                0.0
-            };
-            let ring = if s > 0.0 {
-                -3e4 * (-s / 0.01).exp() * (2.0 * PI * 80.0 * s).sin()
-                    + 5e3 * (-s / 0.003).exp() * (2.0 * PI * 1100.0 * s).sin()
-            } else {
-                0.0
-            };
-            f0 + pulse + ring
-        })
-        .collect();
-    SimulationResult {
-        force_n,
-        dt_s: dt,
-        static_load_n: f0,
-        ..Default::default()
-    }
 }
 
 #[test]

@@ -78,3 +78,35 @@ pub fn corrupt_entry(root: &Path, kind: &str, mask: u8) {
     bytes[mid] ^= mask;
     std::fs::write(&data, &bytes).unwrap();
 }
+
+/// A crossing-like impact 0.36 s record at 20 µs under F0 = 100 kN (10 m at 100 km/h): a
+/// 0.5 ms half-sine of 80 kN at 0.18 s followed by a 30 kN, 80 Hz (P2-like) decaying
+/// oscillation and a 5 kN, 1.1 kHz ring-down: content in every band 50 Hz – 10 kHz.
+pub fn impact_record() -> railimpact::interaction::SimulationResult {
+    use std::f64::consts::PI;
+    let (dt, f0) = (20e-6, 1e5);
+    let n = (0.36_f64 / dt).round() as usize;
+    let force_n = (0..n)
+        .map(|i| {
+            let s = i as f64 * dt - 0.18;
+            let pulse = if (0.0..5e-4).contains(&s) {
+                8e4 * (PI * s / 5e-4).sin()
+            } else {
+                0.0
+            };
+            let ring = if s > 0.0 {
+                -3e4 * (-s / 0.01).exp() * (2.0 * PI * 80.0 * s).sin()
+                    + 5e3 * (-s / 0.003).exp() * (2.0 * PI * 1100.0 * s).sin()
+            } else {
+                0.0
+            };
+            f0 + pulse + ring
+        })
+        .collect();
+    railimpact::interaction::SimulationResult {
+        force_n,
+        dt_s: dt,
+        static_load_n: f0,
+        ..Default::default()
+    }
+}
