@@ -134,6 +134,35 @@ fn noise_free_data_give_back_the_known_values_within_half_a_percent() {
 }
 
 #[test]
+fn the_crossing_panels_section_scale_is_recovered_from_a_point_mobility_on_it() {
+    // A panel whose rail is 80 % stiffer over ±1.2 m around x = 0 (a section table), the
+    // truth at 1.3 times that change; the fit starts from 1.
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("panel.csv");
+    std::fs::write(&table, "x_m,factor\n-1.2,1\n-0.3,1.8\n0.3,1.8\n1.2,1\n").unwrap();
+    let start = TrackConfig {
+        section_table: Some(table.display().to_string()),
+        ..short_track()
+    };
+    let truth = with_values(&start, &[("panel_section_scale", 1.3)]);
+    let freqs = log_grid(120, 100.0, 3000.0);
+    let p = point(0.0, Quantity::Receptance);
+    let fit = calibrate::calibrate(&Calibration {
+        track: &start,
+        study_dir: Path::new("."),
+        origin: "test.toml",
+        fit: vec!["panel_section_scale".into()],
+        bounds: vec![],
+        responses: vec![(synthetic_measured(&truth, p, &freqs, 0.0, 0), p)],
+        phase: false,
+        nelder_mead: false,
+    })
+    .unwrap();
+    assert!((fit.values[0] / 1.3 - 1.0).abs() < 0.005, "{fit:?}");
+    assert!(fit.uncertainty.identifiable[0], "{fit:?}");
+}
+
+#[test]
 fn noisy_data_give_back_the_known_values_within_their_standard_errors() {
     let mut z2 = Vec::new();
     for seed in [1, 2, 3, 4] {

@@ -212,6 +212,13 @@ pub struct TrackConfig {
     /// constant beyond the ends. Replaces the default crossing-panel shape. Relative to
     /// the study file.
     pub section_table: Option<String>,
+    /// Scale s of the crossing panel's section change: the rail section used is
+    /// 1 + s·(a(x) − 1) times the nominal one, a(x) the panel's shape (default or
+    /// `section_table`); 1 keeps the shape (default), 0 gives the nominal rail, 2 twice
+    /// the change. The quantity `track calibrate` fits to a measured mobility of the panel.
+    #[schemars(range(min = 0))]
+    #[serde(skip_serializing_if = "is_one")]
+    pub panel_section_scale: f64,
     /// Rail pad stiffness k_p per rail seat.
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub pad_stiffness_kn_per_mm: f64,
@@ -247,11 +254,18 @@ pub struct TrackConfig {
     pub lumped_damping_kns_per_m: f64,
 }
 
+/// Whether a scale is exactly 1 (left out of the serialised study, so that job ids and
+/// cache keys of studies that do not set it are those of before the field existed).
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
 impl Default for TrackConfig {
     fn default() -> Self {
         Self {
             kind: TrackKind::Fe,
             crossing_panel: true,
+            panel_section_scale: 1.0,
             bays: 140,
             sleeper_spacing_m: 0.6,
             tcp_sleeper: 70,

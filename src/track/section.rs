@@ -13,7 +13,7 @@
 
 use crate::io::csv::{self, Column, Spec};
 use crate::study::TrackConfig;
-use crate::Result;
+use crate::{Error, Result};
 use std::path::Path;
 
 /// Knots (x in m from the TCP, factor a) of the default crossing-panel shape (A),
@@ -49,12 +49,45 @@ impl SectionShape {
     }
 
     /// The shape a track configuration asks for; `study_dir` resolves a relative table path.
+    ///
+    /// `track.panel_section_scale` s scales the change: a_s(x) = 1 + s·(a(x) − 1); it must
+    /// be ≥ 0 and keep every factor positive.
     pub fn from_config(cfg: &TrackConfig, study_dir: &Path, origin: &str) -> Result<Self> {
-        match (&cfg.section_table, cfg.crossing_panel) {
-            (Some(p), _) => Self::from_csv(&study_dir.join(p), origin),
-            (None, true) => Ok(Self::default_panel()),
-            (None, false) => Ok(Self::uniform()),
+        let shape = match (&cfg.section_table, cfg.crossing_panel) {
+            (Some(p), _) => Self::from_csv(&study_dir.join(p), origin)?,
+            (None, true) => Self::default_panel(),
+            (None, false) => Self::uniform(),
+        };
+        shape.scaled(cfg.panel_section_scale, origin)
+    }
+
+    /// The shape with its change from the nominal section scaled by `s` (see
+    /// [`Self::from_config`]).
+    pub fn scaled(self, s: f64, origin: &str) -> Result<Self> {
+        const FIELD: &str = "track.panel_section_scale";
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(Error::input(
+                origin,
+                FIELD,
+                format!("must be ≥ 0, found {s}"),
+            ));
         }
+        if s == 1.0 {
+            return Ok(self);
+        }
+        let knots: Vec<(f64, f64)> = self
+            .knots
+            .iter()
+            .map(|&(x, a)| (x, 1.0 + s * (a - 1.0)))
+            .collect();
+        if let Some(&(x, a)) = knots.iter().find(|k| k.1 <= 0.0) {
+            return Err(Error::input(
+                origin,
+                FIELD,
+                format!("{s} makes the section factor {a} ≤ 0 at x = {x} m"),
+            ));
+        }
+        Ok(Self { knots })
     }
 
     /// Reads a CSV table with a header naming `x_m` and `factor` (other columns are
@@ -136,6 +169,31 @@ pub fn sleeper_mass_kg(cfg: &TrackConfig, k: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_panel_scale_scales_the_change_from_the_nominal_section() {
+        let panel = SectionShape::default_panel();
+        let xs: Vec<f64> = (0..200).map(|i| -6.0 + 0.06 * i as f64).collect();
+        let same = panel.clone().scaled(1.0, "t").unwrap();
+        let flat = panel.clone().scaled(0.0, "t").unwrap();
+        let twice = panel.clone().scaled(2.0, "t").unwrap();
+        for &x in &xs {
+            let a = panel.factor(x);
+            assert_eq!(same.factor(x), a);
+            assert_eq!(flat.factor(x), 1.0);
+            assert!((twice.factor(x) - (2.0 * a - 1.0)).abs() < 1e-12, "x = {x}");
+        }
+        for bad in [-0.1, f64::NAN] {
+            let e = panel.clone().scaled(bad, "s.toml").unwrap_err().to_string();
+            assert!(e.starts_with("s.toml: track.panel_section_scale"), "{e}");
+        }
+        // A shape below the nominal section may not be scaled through zero.
+        let thin = SectionShape {
+            knots: vec![(0.0, 1.0), (1.0, 0.5)],
+        };
+        assert!(thin.clone().scaled(1.9, "t").is_ok());
+        assert!(thin.scaled(2.0, "t").is_err());
+    }
 
     #[test]
     fn default_shape_values() {

@@ -189,11 +189,22 @@ pub fn calibrate(c: &Calibration) -> Result<Fit> {
         c.fit.clone()
     };
     let params = params::params(c.track, c.origin, &fit_names, &c.bounds)?;
+    // The panel's shape as given (scale 1); each evaluation scales it by its own
+    // `panel_section_scale`, which may be a fitted field.
     let shape = match c.track.kind {
-        TrackKind::Fe => SectionShape::from_config(c.track, c.study_dir, c.origin)?,
+        TrackKind::Fe => {
+            let unscaled = TrackConfig {
+                panel_section_scale: 1.0,
+                ..c.track.clone()
+            };
+            SectionShape::from_config(&unscaled, c.study_dir, c.origin)?
+        }
         TrackKind::Lumped => SectionShape::uniform(),
     };
-    let start_track = response::track_of(c.track, &shape).map_err(|e| e.in_file(c.origin))?;
+    let start_shape = shape
+        .clone()
+        .scaled(c.track.panel_section_scale, c.origin)?;
+    let start_track = response::track_of(c.track, &start_shape).map_err(|e| e.in_file(c.origin))?;
     check_positions(&start_track, &c.responses)?;
     for (m, _) in &c.responses {
         if m.freq_hz.len() < 2 {

@@ -38,7 +38,7 @@ macro_rules! field {
 
 /// The fields a calibration may fit (positive numbers of `[track]`; the mesh, the panel's
 /// sleeper numbers and the section table are not fitted).
-pub const FIELDS: [Field; 14] = [
+pub const FIELDS: [Field; 15] = [
     field!(pad_stiffness_kn_per_mm, TrackKind::Fe),
     field!(pad_damping_ns_per_mm, TrackKind::Fe),
     field!(ballast_stiffness_kn_per_mm, TrackKind::Fe),
@@ -50,6 +50,7 @@ pub const FIELDS: [Field; 14] = [
     field!(rail_shear_coefficient, TrackKind::Fe),
     field!(rail_area_m2, TrackKind::Fe),
     field!(rail_second_moment_m4, TrackKind::Fe),
+    field!(panel_section_scale, TrackKind::Fe),
     field!(lumped_mass_kg, TrackKind::Lumped),
     field!(lumped_stiffness_mn_per_m, TrackKind::Lumped),
     field!(lumped_damping_kns_per_m, TrackKind::Lumped),

@@ -78,7 +78,11 @@ impl<'a> Problem<'a> {
     pub fn model(&self, q: &[f64]) -> Result<Vec<Vec<num_complex::Complex64>>> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         let cfg = apply(self.base, self.params, q);
-        let track = track_of(&cfg, self.shape)?;
+        let shape = self
+            .shape
+            .clone()
+            .scaled(cfg.panel_section_scale, "track calibrate")?;
+        let track = track_of(&cfg, &shape)?;
         responses(&track, &self.grid, self.at)
     }
 
