@@ -184,19 +184,20 @@ fn missing_entries(loaded: &LoadedStudy, jobs: &[&Job], cache: &Cache) -> Vec<St
         return Vec::new();
     };
     let origin = loaded.origin();
+    // kind/hash → what needs it (the first job that does); keys that cannot be computed
+    // (an input file gone) are listed with their error.
     let mut needed: BTreeMap<String, String> = BTreeMap::new();
-    let mut seen = BTreeSet::new();
+    let mut unknown: BTreeSet<String> = BTreeSet::new();
     for job in jobs {
         let f = &job.file;
         let mut add = |key: Result<CacheKey>, what: String| match key {
             Ok(k) => {
-                let name = format!("{}/{}", k.kind, k.hash);
-                if seen.insert(name.clone()) {
-                    needed.insert(name, what);
-                }
+                needed
+                    .entry(format!("{}/{}", k.kind, k.hash))
+                    .or_insert(what);
             }
             Err(e) => {
-                needed.insert(format!("? ({what})"), e.to_string());
+                unknown.insert(format!("? ({what}) ({e})"));
             }
         };
         let settings = GreenSettings::from_simulation(&f.simulation);
@@ -220,10 +221,14 @@ fn missing_entries(loaded: &LoadedStudy, jobs: &[&Job], cache: &Cache) -> Vec<St
             );
         }
     }
-    needed
+    unknown
         .into_iter()
-        .filter(|(name, _)| name.starts_with('?') || !entry_present(root, name))
-        .map(|(name, what)| format!("{name} ({what})"))
+        .chain(
+            needed
+                .into_iter()
+                .filter(|(name, _)| !entry_present(root, name))
+                .map(|(name, what)| format!("{name} ({what})")),
+        )
         .collect()
 }
 

@@ -172,18 +172,6 @@ impl<'a> SimulationInput<'a> {
         motion: &Motion,
         file: &str,
     ) -> Result<Self> {
-        let dt = motion.dt_s;
-        if (green.dt - dt).abs() > 1e-9 * dt {
-            return Err(Error::input(
-                file,
-                "simulation.time_step_us",
-                format!(
-                    "the moving Green's function was sampled at {} µs, the study asks for {} µs",
-                    green.dt * 1e6,
-                    dt * 1e6
-                ),
-            ));
-        }
         let input = Self {
             green,
             wheel,
@@ -195,16 +183,28 @@ impl<'a> SimulationInput<'a> {
             r#move: motion.r#move,
             x_start: motion.x_start_m,
             x_end: motion.x_end_m,
-            dt,
+            dt: motion.dt_s,
         };
-        input.check_sampling().map_err(|e| e.in_file(file))?;
+        input.check_green().map_err(|e| e.in_file(file))?;
         Ok(input)
     }
 
-    /// The moving Green's function holds for this run's speed and direction
-    /// ([`MovingGreen::sampled_for`]).
-    fn check_sampling(&self) -> Result<()> {
-        let Some(s) = self.green.sampled_for else {
+    /// The moving Green's function belongs to this run: sampled at its time step, and
+    /// for its speed and direction ([`MovingGreen::sampled_for`]).
+    fn check_green(&self) -> Result<()> {
+        let (g, dt) = (self.green, self.dt);
+        if !(dt > 0.0 && (g.dt - dt).abs() <= 1e-9 * dt) {
+            return Err(Error::input(
+                "simulation input",
+                "simulation.time_step_us",
+                format!(
+                    "the moving Green's function was sampled at {} µs, the study asks for {} µs",
+                    g.dt * 1e6,
+                    dt * 1e6
+                ),
+            ));
+        }
+        let Some(s) = g.sampled_for else {
             return Ok(());
         };
         let sign = self.r#move.sign();
@@ -289,15 +289,6 @@ pub fn simulate_with_law(
         )));
     }
     let dt = input.dt;
-    if !(dt > 0.0 && (g.dt - dt).abs() <= 1e-9 * dt) {
-        return bad(
-            "simulation.time_step_us",
-            format!(
-                "time step {dt} s differs from the Green's function's {} s",
-                g.dt
-            ),
-        );
-    }
     let v = input.speed;
     if !(v.is_finite() && v > 0.0) {
         return bad(
@@ -305,7 +296,7 @@ pub fn simulate_with_law(
             format!("must be positive, found {v} m/s"),
         );
     }
-    input.check_sampling()?;
+    input.check_green()?;
     let sign = input.r#move.sign();
     let length = (input.x_end - input.x_start) * sign;
     if !(length.is_finite() && length > 0.0) {
