@@ -413,8 +413,9 @@ green_energy_tolerance = 1e-3
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     let r = run(&loaded, &opts(&a, &cache(&tmp.path().join("ca")), 2));
     assert_eq!((r.ok, r.failed), (2, 0));
-    // One Green's set and one crossing (the default generic one) built, the set shared.
-    assert_eq!((r.cache.misses, r.cache.hits), (2, 1), "{:?}", r.cache);
+    // One Green's set and one crossing (the default generic one: its design for the design
+    // wheel, then the job's wheel on it) built, the set shared.
+    assert_eq!((r.cache.misses, r.cache.hits), (3, 1), "{:?}", r.cache);
     let rows = runs(&a);
     for row in &rows {
         let peak = row.peak_force_n.unwrap();
@@ -422,7 +423,7 @@ green_energy_tolerance = 1e-3
     }
     // A fresh cache and one thread: the set is built again, the tables are the same.
     let r = run(&loaded, &opts(&b, &cache(&tmp.path().join("cb")), 1));
-    assert_eq!((r.ok, r.cache.misses), (2, 2));
+    assert_eq!((r.ok, r.cache.misses), (2, 3));
     assert_eq!(
         fs::read(a.join(FORCE_FILE)).unwrap(),
         fs::read(b.join(FORCE_FILE)).unwrap()

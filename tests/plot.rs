@@ -74,6 +74,7 @@ fn row(speed: f64, dip: f64, mv: &str) -> (RunRow, ForceRows) {
         elapsed_s: 0.1,
         model_version: railimpact::MODEL_VERSION.into(),
         warnings: String::new(),
+        effective_dip_angle_mrad: None,
         extra: vec![],
     };
     (r, f)

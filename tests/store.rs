@@ -116,6 +116,7 @@ fn job(k: usize) -> (RunRow, ForceRows, Vec<SpectrumRow>) {
         elapsed_s: 1.5 + k as f64,
         model_version: railimpact::MODEL_VERSION.into(),
         warnings: String::new(),
+        effective_dip_angle_mrad: None,
         extra,
     };
     (row, f, spectra)
@@ -667,6 +668,7 @@ fn expected_json(extra: &[ExtraColumn]) -> Value {
                 "rolling_noise_dba": opt(r.rolling_noise_dba),
                 "status": r.status.as_str(), "error": r.error, "elapsed_s": r.elapsed_s,
                 "model_version": r.model_version, "warnings": r.warnings,
+                "effective_dip_angle_mrad": opt(r.effective_dip_angle_mrad),
             });
             for (name, _) in extra {
                 let v = r.extra.iter().find(|(n, _)| n == name).map(|(_, v)| v);

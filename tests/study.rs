@@ -14,7 +14,7 @@ use railimpact::Error;
 /// and results are keyed by it): regenerate it with `scripts/regen-golden`, never by hand
 /// to make a failing test pass. If this test fails and `canonical_form_is_frozen` passes,
 /// a field or a default of `StudyFile` changed.
-const DEFAULT_JOB_ID: &str = "fabc5a1e0ad3d147";
+const DEFAULT_JOB_ID: &str = "9c4cf7806ceb33f4";
 
 fn parse(text: &str) -> railimpact::Result<study::LoadedStudy> {
     parse_study_str(text, "s.toml", Path::new("."))
@@ -355,7 +355,7 @@ fn resolved_toml_round_trips() {
     s.simulation.green_energy_tolerance = 1.0 / 3.0 * 1e-3;
     s.grid.insert(
         "speed_kmh".into(),
-        vec![toml::Value::Float(80.0), toml::Value::Float(120.0)],
+        toml::Value::Array(vec![toml::Value::Float(80.0), toml::Value::Float(120.0)]),
     );
     for file in [StudyFile::default(), s] {
         let text = resolved_toml(&file);
@@ -414,8 +414,10 @@ fn canonical_form_is_frozen() {
     // The hashed text is the study's JSON without `study` and `grid`, in canonical form.
     let mut s = StudyFile::default();
     s.study.name = "ignored".into();
-    s.grid
-        .insert("speed_kmh".into(), vec![toml::Value::Float(80.0)]);
+    s.grid.insert(
+        "speed_kmh".into(),
+        toml::Value::Array(vec![toml::Value::Float(80.0)]),
+    );
     let text = study::jobid::canonical_parameters(&s);
     let mut expected = serde_json::to_value(&s).unwrap();
     expected

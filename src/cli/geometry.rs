@@ -8,7 +8,10 @@
 //!   (`.parquet`/`.csv`) or CSV on stdout; then one JSON line
 //!   `{"estimated_dip_angle_mrad": …, "transition_x_m": …, "two_contact_length_m": …,
 //!   "kinks": [{"x_m": …, "slope_change_mrad": …}, …]}`: every place where the slope
-//!   changes by more than 0.5 mrad within 50 mm ([`kinks`]).
+//!   changes by more than 0.5 mrad within 50 mm ([`kinks`]). The trajectory is the study's
+//!   wheel's (`vehicle.wheel_profile`, hollow wear, lateral shift), so the estimate is its
+//!   effective dip angle; on the generic crossing, designed for `crossing.design_wheel_*`,
+//!   the line adds `"design": {"dip_angle_mrad", "wheel_profile", "lateral_shift_mm"}`.
 //! - `contact solve --wheel W --rail R [--x-m X] [--lateral-mm Y] (--force-kn F |
 //!   --approach-um D) [--dx-mm DX] [--wheel-radius-mm R0] [--out FILE]`: one static NORM
 //!   contact; prints `{"approach_um": …, "patches": [{"force_n", "area_mm2", "pmax_mpa",
@@ -79,6 +82,15 @@ pub fn trajectory(a: TrajectoryArgs) -> anyhow::Result<i32> {
     }
     let mut summary = serde_json::to_value(est)?;
     summary["kinks"] = serde_json::to_value(kinks(&rows))?;
+    if f.crossing.kind == CrossingKind::Generic {
+        // The study's wheel (worn or shifted) on the crossing designed for the design wheel:
+        // its estimated dip is its effective dip angle.
+        summary["design"] = serde_json::json!({
+            "dip_angle_mrad": f.crossing.dip_angle_mrad,
+            "wheel_profile": f.crossing.design_wheel_profile,
+            "lateral_shift_mm": f.crossing.design_lateral_shift_mm,
+        });
+    }
     println!("{}", serde_json::to_string(&summary)?);
     Ok(0)
 }

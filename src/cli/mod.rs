@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 mod calibrate;
 mod geometry;
 mod noise;
+mod summary;
 mod wheel;
 
 /// Wheel–rail impact loads and impact noise at railway crossings.
@@ -34,6 +35,9 @@ enum Command {
     /// study, per shard, and the cache entries still missing; exit 0 when complete, 1
     /// otherwise.
     Status(StatusArgs),
+    /// Count, mean and percentiles (p5, p50, p95, max) of peak force, noise and effective
+    /// dip per combination of the non-sampled parameters of a results folder.
+    Summary(summary::SummaryArgs),
     /// Track model outputs.
     Track {
         #[command(subcommand)]
@@ -356,6 +360,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<i32> {
         Command::Run(a) => run(a),
         Command::Check(a) => check(a),
         Command::Status(a) => status(a),
+        Command::Summary(a) => summary::summary(a),
         Command::Plot { results_dir, dir } => {
             let opts = railimpact::plot::PlotOptions {
                 cache_root: Some(cache_root(&dir)),

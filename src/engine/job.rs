@@ -35,6 +35,8 @@ struct JobPhysics {
     spectra: Vec<SpectrumRow>,
     impact_dba: Option<f64>,
     rolling_dba: Option<f64>,
+    /// The job's wheel's dip angle on the 3-D crossing (its trajectory's estimate).
+    effective_dip_mrad: Option<f64>,
 }
 
 /// Runs `job` with its group's artefacts (or the reason they could not be had); never
@@ -63,6 +65,7 @@ pub(crate) fn run_job(
             row.peak_position_m = Some(s.peak_position_m);
             row.impact_noise_dba = p.impact_dba;
             row.rolling_noise_dba = p.rolling_dba;
+            row.effective_dip_angle_mrad = p.effective_dip_mrad;
             row.warnings = plausibility(&job.file, s).join("; ");
             JobOutput {
                 row,
@@ -146,6 +149,7 @@ fn simulate_job(
         spectra,
         impact_dba,
         rolling_dba,
+        effective_dip_mrad: crossing.dip.as_ref().map(|d| d.estimated_dip_angle_mrad),
     })
 }
 
@@ -174,6 +178,7 @@ fn base_row(loaded: &LoadedStudy, job: &Job, elapsed_s: f64) -> RunRow {
         elapsed_s,
         model_version: crate::MODEL_VERSION.to_owned(),
         warnings: String::new(),
+        effective_dip_angle_mrad: None,
         extra: extra_values(job),
     }
 }
@@ -239,13 +244,21 @@ pub(crate) fn extra_value(v: &toml::Value) -> ExtraValue {
     }
 }
 
-/// The extra columns of a job: every swept path but the shorthands, by its column name.
+/// The extra columns of a job: every swept path but the shorthands, by its column name,
+/// then each sampled axis's draw index as `<column>_sample` (int64).
 fn extra_values(job: &Job) -> Vec<(String, ExtraValue)> {
-    job.swept
+    let swept = job
+        .swept
         .iter()
         .filter(|(path, _)| !is_shorthand(path))
-        .map(|(path, v)| (swept_column_name(path), extra_value(v)))
-        .collect()
+        .map(|(path, v)| (swept_column_name(path), extra_value(v)));
+    let samples = job.samples.iter().map(|(path, k)| {
+        (
+            format!("{}_sample", swept_column_name(path)),
+            ExtraValue::Int64(*k as i64),
+        )
+    });
+    swept.chain(samples).collect()
 }
 
 /// The study's extra column declarations, in axis order, each typed by its values over

@@ -166,6 +166,9 @@ pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result
         if needed {
             store::consolidate_locked(out, &order, &job::extra_declarations(jobs))?;
         }
+        if needed || !out.join(store::SUMMARY_FILE).is_file() {
+            store::write_summary(out)?;
+        }
         needed
     };
     let cache = run_stats(stats_before, opts.cache.stats(), counts.memory_hits);
@@ -285,13 +288,28 @@ fn select_shard(jobs: &[Job], shard: Option<(usize, usize)>) -> Result<Vec<&Job>
 fn resolved_study(loaded: &LoadedStudy) -> StudyFile {
     let dir = std::path::absolute(&loaded.dir).unwrap_or_else(|_| loaded.dir.clone());
     let mut file = study::resolve::with_resolved_paths(&loaded.file, &dir);
-    for (key, values) in file.grid.iter_mut() {
-        for v in values {
-            if let toml::Value::String(s) = v {
-                if study::resolve::is_path_value(key, s) {
-                    *s = resolve_path(&dir, s).display().to_string();
+    let absolute = |key: &str, v: &mut toml::Value| {
+        if let toml::Value::String(s) = v {
+            if study::resolve::is_path_value(key, s) {
+                *s = resolve_path(&dir, s).display().to_string();
+            }
+        }
+    };
+    for (key, axis) in file.grid.iter_mut() {
+        match axis {
+            toml::Value::Array(values) => values.iter_mut().for_each(|v| absolute(key, v)),
+            // A sampled `choice` of files, or a folder of them.
+            toml::Value::Table(t) => {
+                if let Some(toml::Value::Array(values)) =
+                    t.get_mut("choice").and_then(|c| c.get_mut("values"))
+                {
+                    values.iter_mut().for_each(|v| absolute(key, v));
+                }
+                if let Some(toml::Value::String(f)) = t.get_mut("folder") {
+                    *f = resolve_path(&dir, f).display().to_string();
                 }
             }
+            _ => {}
         }
     }
     file

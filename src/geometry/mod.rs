@@ -15,8 +15,10 @@
 //!
 //! - [`crossing`]: three-dimensional crossing surfaces (wing rail and nose sections along
 //!   x), the [`crossing::CrossingSurface`] contract.
-//! - [`trajectory`]: the wheel's rigid first touch on each rail ([`rigid_touch`]), the 1-D
-//!   crossing, the quasi-static trajectory and the estimated dip angle.
+//! - [`touch`]: the wheel's rigid first touch on each rail ([`touch::rigid_touch`]) and the
+//!   1-D crossing of rigid-touch heights (the quasi-static trajectory and the dip angle are
+//!   the next stage, `crate::trajectory`).
+//! - [`wear`]: parametric hollow wear of a wheel profile.
 //! - [`line_fit`]: the least-squares line the dip angle, the kinks and the trajectory
 //!   figure use.
 //!
@@ -31,6 +33,7 @@ pub mod simpack;
 pub mod slices;
 mod text;
 pub mod touch;
+pub mod wear;
 
 pub use builtin::{builtin, profile_by_name_or_file, BUILTIN_NAMES};
 pub use crossing::{

@@ -26,6 +26,7 @@ use crate::geometry::crossing::{
     MeasuredCrossingParams,
 };
 use crate::geometry::touch::crossing_1d;
+use crate::geometry::wear::hollow_worn;
 use crate::geometry::{profile_by_name_or_file, Profile, ProfileKind};
 use crate::study::{resolve_path, CrossingKind, StudyFile};
 use crate::trajectory::{design_generic, dip_of, DipEstimate};
@@ -49,10 +50,15 @@ pub struct JobCrossing {
     pub design: Option<(VDesign, Offsets)>,
 }
 
-/// Cache kind of the 3-D crossings' designs (V and offsets), rigid heights and dip estimates.
+/// Cache kind of a job's wheel on a 3-D crossing: the design (V and offsets), the rigid
+/// heights and the dip estimate.
 pub const CACHE_KIND: &str = "crossing";
-/// Byte layout version of a cached [`JobCrossing`].
-pub const CROSSING_FORMAT_VERSION: u32 = 2;
+/// Byte layout version of a cached [`JobCrossing`] (3: keyed by the design wheel too).
+pub const CROSSING_FORMAT_VERSION: u32 = 3;
+/// Cache kind of the generic crossing's design for its design wheel.
+pub const DESIGN_CACHE_KIND: &str = "crossing-design";
+/// Byte layout version of a cached design.
+pub const DESIGN_FORMAT_VERSION: u32 = 1;
 
 /// Field names the geometry uses for parameters the study file gives in other units.
 const RENAMED: [(&str, &str); 3] = [
@@ -85,11 +91,20 @@ fn in_study(e: Error, origin: &str, field: &str) -> Error {
     }
 }
 
-/// The wheel profile of `[vehicle]`.
+/// The wheel profile of `[vehicle]`, hollow-worn as `wheel_hollow_depth_mm` and
+/// `wheel_hollow_width_mm` say ([`crate::geometry::wear`]).
 pub fn wheel_profile(study: &StudyFile, dir: &Path, origin: &str) -> Result<Profile> {
-    let p = profile_by_name_or_file(&study.vehicle.wheel_profile, dir)
-        .map_err(|e| in_study(e, origin, "vehicle.wheel_profile"))?;
-    Ok(p.with_kind(ProfileKind::Wheel))
+    let v = &study.vehicle;
+    let p = profile_by_name_or_file(&v.wheel_profile, dir)
+        .map_err(|e| in_study(e, origin, "vehicle.wheel_profile"))?
+        .with_kind(ProfileKind::Wheel);
+    hollow_worn(
+        &p,
+        v.wheel_hollow_depth_mm * 1e-3,
+        v.wheel_hollow_width_mm * 1e-3,
+        v.wheel_hollow_centre_mm * 1e-3,
+    )
+    .map_err(|e| in_study(e, origin, "vehicle.wheel_hollow_depth_mm"))
 }
 
 /// The generic crossing's parameters from `[crossing]` (before tuning).
@@ -170,13 +185,56 @@ impl Base {
     }
 }
 
-/// The cache key of a 3-D crossing: its surface before the design, the dip angle it is
-/// designed for, the wheel and the Hertz law of the trajectory.
-fn key_of(study: &StudyFile, base: &Base, wheel: &Profile) -> crate::cache::CacheKey {
+/// The wheel the generic crossing is designed for (`crossing.design_wheel_profile`, new)
+/// and its lateral shift (m).
+pub fn design_wheel(study: &StudyFile, dir: &Path, origin: &str) -> Result<(Profile, f64)> {
+    let c = &study.crossing;
+    let p = profile_by_name_or_file(&c.design_wheel_profile, dir)
+        .map_err(|e| in_study(e, origin, "crossing.design_wheel_profile"))?;
+    Ok((
+        p.with_kind(ProfileKind::Wheel),
+        c.design_lateral_shift_mm * 1e-3,
+    ))
+}
+
+/// A 3-D crossing ready for the job's wheel: the generic one designed (with the design
+/// wheel's dip estimate and the design wheel, profile and shift), or the measured one.
+enum Surface {
+    Designed(Box<(GenericCrossing, DipEstimate, (Profile, f64))>),
+    Measured(Arc<MeasuredCrossing>),
+}
+
+/// The cache key of the generic crossing's design: its surface before the design, the dip
+/// angle, the design wheel (profile, R0, shift) and the Hertz law of the dip estimate.
+fn design_key(study: &StudyFile, base: &Base, design: &(Profile, f64)) -> crate::cache::CacheKey {
+    let (c, v) = (&study.crossing, &study.vehicle);
+    let inputs = serde_json::json!({
+        "surface": base.cache_inputs(),
+        "target_dip_mrad": c.dip_angle_mrad,
+        "design_wheel": crate::contact::profile_fingerprint(&design.0),
+        "wheel_radius_mm": v.wheel_radius_mm,
+        "design_lateral_shift_mm": design.1 * 1e3,
+        "static_load_kn": v.static_load_kn,
+        "hertz_stiffness_kn_per_mm": study.contact.hertz_stiffness_kn_per_mm,
+    });
+    crate::cache::CacheKey::new(DESIGN_CACHE_KIND, DESIGN_FORMAT_VERSION, inputs)
+}
+
+/// The cache key of a 3-D crossing as a job's wheel meets it: the surface before the
+/// design, for the generic crossing the dip angle and design wheel it is designed for,
+/// the job's wheel (its worn profile, R0, shift) and the Hertz law of the trajectory.
+fn key_of(
+    study: &StudyFile,
+    base: &Base,
+    design: Option<&(Profile, f64)>,
+    wheel: &Profile,
+) -> crate::cache::CacheKey {
     let (c, v) = (&study.crossing, &study.vehicle);
     let inputs = serde_json::json!({
         "surface": base.cache_inputs(),
         "target_dip_mrad": (c.kind == CrossingKind::Generic).then_some(c.dip_angle_mrad),
+        "design_wheel": design.map(|d| crate::contact::profile_fingerprint(&d.0)),
+        "design_lateral_shift_mm": design.map(|d| d.1 * 1e3),
         "wheel": crate::contact::profile_fingerprint(wheel),
         "wheel_radius_mm": v.wheel_radius_mm,
         "lateral_shift_mm": v.lateral_shift_mm,
@@ -185,6 +243,14 @@ fn key_of(study: &StudyFile, base: &Base, wheel: &Profile) -> crate::cache::Cach
         "dx_m": 1e-3,
     });
     crate::cache::CacheKey::new(CACHE_KIND, CROSSING_FORMAT_VERSION, inputs)
+}
+
+/// The design wheel of a generic study (None for the measured crossing).
+fn design_of(study: &StudyFile, dir: &Path, origin: &str) -> Result<Option<(Profile, f64)>> {
+    match study.crossing.kind {
+        CrossingKind::Generic => design_wheel(study, dir, origin).map(Some),
+        _ => Ok(None),
+    }
 }
 
 /// The cache key of the 3-D crossing of `study` (generic or measured; an input error for
@@ -199,7 +265,77 @@ pub fn cache_key(study: &StudyFile, dir: &Path, origin: &str) -> Result<crate::c
     }
     let base = Base::of(study, dir, origin)?;
     let wheel = wheel_profile(study, dir, origin)?;
-    Ok(key_of(study, &base, &wheel))
+    let design = design_of(study, dir, origin)?;
+    Ok(key_of(study, &base, design.as_ref(), &wheel))
+}
+
+/// The generic crossing designed for the dip angle with the design wheel, and the design
+/// wheel's dip estimate.
+fn designed(
+    study: &StudyFile,
+    g: &GenericCrossing,
+    design: &(Profile, f64),
+    origin: &str,
+) -> Result<(GenericCrossing, DipEstimate)> {
+    let hertz = HertzContact::from_config(&study.vehicle, &study.contact, origin)?;
+    design_generic(
+        g.params().clone(),
+        &design.0,
+        study.vehicle.wheel_radius_mm * 1e-3,
+        design.1,
+        study.crossing.dip_angle_mrad * 1e-3,
+        &hertz,
+    )
+    .map_err(|e| in_study(e, origin, "crossing"))
+}
+
+/// Bytes of a generic crossing's design: version, the V (α, x_t, x_e, s, L), the design
+/// wheel's dip estimate (dip, x_t, L2), then the offsets ([`Offsets::to_bytes`]).
+fn design_to_bytes(v: &VDesign, o: &Offsets, dip: &DipEstimate) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.f64(DESIGN_FORMAT_VERSION as f64);
+    w.f64s(&[
+        v.dip_angle_rad,
+        v.transition_x_m,
+        v.full_height_x_m,
+        v.wing_share,
+        v.vertical_curve_m,
+        dip.estimated_dip_angle_mrad,
+        dip.transition_x_m,
+        dip.two_contact_length_m,
+    ]);
+    w.raw(&o.to_bytes());
+    w.into_bytes()
+}
+
+fn design_from_bytes(b: &[u8]) -> Result<(VDesign, Offsets, DipEstimate)> {
+    let mut r = Reader::new(b, "cached crossing design");
+    if b.len() % 8 != 0 {
+        return Err(r.error("payload length"));
+    }
+    let head = r.f64s(9)?;
+    if head[0] != DESIGN_FORMAT_VERSION as f64 {
+        return Err(r.error("format version"));
+    }
+    let v = VDesign {
+        dip_angle_rad: head[1],
+        transition_x_m: head[2],
+        full_height_x_m: head[3],
+        wing_share: head[4],
+        vertical_curve_m: head[5],
+    };
+    let dip = DipEstimate {
+        estimated_dip_angle_mrad: head[6],
+        transition_x_m: head[7],
+        two_contact_length_m: head[8],
+    };
+    let rest = r.f64s(r.remaining() / 8)?;
+    let (o, used) = Offsets::from_values(&rest).ok_or_else(|| r.error("offsets"))?;
+    if used != rest.len() {
+        return Err(r.error("payload length"));
+    }
+    r.finish()?;
+    Ok((v, o, dip))
 }
 
 impl JobCrossing {
@@ -217,33 +353,39 @@ impl JobCrossing {
                 design: None,
             });
         }
-        let base = Base::of(study, dir, origin)?;
-        Self::from_base(study, &base, wheel_profile(study, dir, origin)?, origin)
+        let surface = match Base::of(study, dir, origin)? {
+            Base::Generic(g) => {
+                let design = design_wheel(study, dir, origin)?;
+                let (g, dip) = designed(study, &g, &design, origin)?;
+                Surface::Designed(Box::new((g, dip, design)))
+            }
+            Base::Measured(m) => Surface::Measured(m),
+        };
+        Self::meet(study, surface, wheel_profile(study, dir, origin)?, origin)
     }
 
-    /// A 3-D crossing from its offset-free surface: the generic one designed for the dip
-    /// angle, then the 1 mm rigid heights and the dip estimate.
-    fn from_base(study: &StudyFile, base: &Base, wheel: Profile, origin: &str) -> Result<Self> {
+    /// The job's wheel on a 3-D crossing (the generic one designed): the 1 mm rigid
+    /// heights and the dip estimate of that wheel's trajectory (the design's own when the
+    /// job's wheel is the design wheel; None when the trajectory has no usable
+    /// wing-to-nose transition, e.g. a wheel far off the design's running line).
+    fn meet(study: &StudyFile, surface: Surface, wheel: Profile, origin: &str) -> Result<Self> {
         let v = &study.vehicle;
         let (r0, shift) = (v.wheel_radius_mm * 1e-3, v.lateral_shift_mm * 1e-3);
         let hertz = HertzContact::from_config(&study.vehicle, &study.contact, origin)?;
-        let (surface, dip, design): (Arc<dyn CrossingSurface>, _, _) = match base {
-            Base::Generic(g) => {
-                let (g, dip) = design_generic(
-                    g.params().clone(),
-                    &wheel,
-                    r0,
-                    shift,
-                    study.crossing.dip_angle_mrad * 1e-3,
-                    &hertz,
-                )
-                .map_err(|e| in_study(e, origin, "crossing"))?;
+        let (surface, dip, design): (Arc<dyn CrossingSurface>, _, _) = match surface {
+            Surface::Designed(d) => {
+                let (g, dip, (dw, dshift)) = *d;
                 let design = g.design().map(|d| (*d, g.offsets().clone()));
-                (Arc::new(g), Some(dip), design)
+                let dip = if dw == wheel && dshift == shift {
+                    Some(dip)
+                } else {
+                    dip_of(&g, &wheel, r0, shift, &hertz).ok()
+                };
+                (Arc::new(g), dip, design)
             }
-            Base::Measured(m) => {
+            Surface::Measured(m) => {
                 let dip = dip_of(m.as_ref(), &wheel, r0, shift, &hertz).ok();
-                (m.clone(), dip, None)
+                (m, dip, None)
             }
         };
         let heights = crossing_1d(surface.as_ref(), &wheel, r0, shift, 1e-3)
@@ -259,12 +401,13 @@ impl JobCrossing {
         })
     }
 
-    /// [`Self::from_study`] through the cache (kind [`CACHE_KIND`]): the design of the
-    /// generic crossing (its V and offsets) and the 1 mm rigid heights (2–4 s) are stored,
-    /// keyed by the offset-free surface's inputs, the target dip angle, the wheel profile,
-    /// R0, the lateral shift and the Hertz law of the dip estimate; the surface itself is
-    /// rebuilt (milliseconds).
-    /// Profile-1d crossings are not cached (microseconds).
+    /// [`Self::from_study`] through the cache: the generic crossing's design (its V,
+    /// offsets and the design wheel's dip estimate, kind [`DESIGN_CACHE_KIND`]) keyed by
+    /// the offset-free surface, the dip angle, the design wheel and the Hertz law, shared
+    /// by every job wheel that runs over it; and the job's wheel on it (kind
+    /// [`CACHE_KIND`]: the 1 mm rigid heights, 2–4 s, and the dip estimate) keyed by those
+    /// and the job's wheel profile (worn or not), R0 and lateral shift. The surface itself
+    /// is rebuilt (milliseconds). Profile-1d crossings are not cached (microseconds).
     pub fn load_or_build(
         cache: &crate::cache::Cache,
         study: &StudyFile,
@@ -278,9 +421,23 @@ impl JobCrossing {
         }
         let base = Base::of(study, dir, origin)?;
         let wheel = wheel_profile(study, dir, origin)?;
-        let key = key_of(study, &base, &wheel);
+        let design = design_of(study, dir, origin)?;
+        let key = key_of(study, &base, design.as_ref(), &wheel);
         let (bytes, outcome) = cache.get_or_build(&key, || {
-            Ok(Self::from_base(study, &base, wheel.clone(), origin)?.to_bytes())
+            let surface = match (&base, &design) {
+                (Base::Generic(g), Some(dw)) => {
+                    let (bytes, _) = cache.get_or_build(&design_key(study, &base, dw), || {
+                        let (d, dip) = designed(study, g, dw, origin)?;
+                        let vd = d.design().expect("a designed crossing has its V");
+                        Ok(design_to_bytes(vd, d.offsets(), &dip))
+                    })?;
+                    let (vd, o, dip) = design_from_bytes(&bytes)?;
+                    Surface::Designed(Box::new((g.with_offsets(vd, o), dip, dw.clone())))
+                }
+                (Base::Measured(m), _) => Surface::Measured(m.clone()),
+                (Base::Generic(_), None) => unreachable!("a generic study has a design wheel"),
+            };
+            Ok(Self::meet(study, surface, wheel.clone(), origin)?.to_bytes())
         })?;
         let (heights, dip, design) = Self::decode(&bytes)?;
         let surface: Arc<dyn CrossingSurface> = match (base, &design) {

@@ -17,6 +17,9 @@
 //!   `rolling_pressure_a`): one-third octave spectra, one figure per speed;
 //! - `noise_speed` ([`noise_speed`], runs.parquet `impact_noise_dba`,
 //!   `rolling_noise_dba`): overall dB(A) against speed on a logarithmic axis;
+//! - `spread_ecdf`, `dip_shift` ([`spread`], runs.parquet, studies with a sampled axis):
+//!   distributions of peak force and impact noise per group of the other parameters, and
+//!   the effective dip angle against the lateral shift;
 //! - `trajectory` / `trajectory_<dip>mrad` ([`trajectory`], computed from
 //!   study.resolved.toml by [`crossing`]): the quasi-static trajectory and its estimated dip
 //!   angle, one per crossing geometry;
@@ -56,6 +59,7 @@ pub mod resolved;
 pub mod series;
 pub mod spectra;
 pub mod speed_sweep;
+pub mod spread;
 mod stages;
 pub mod style;
 pub mod trajectory;
@@ -417,6 +421,7 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     });
     stages::spectrum_figures(&res, &ok, &colors, lumped_only, &mut out, &mut notes)?;
     stages::noise_speed_figure(&ok, &colors, &mut out)?;
+    stages::spread_figures(&ok, &mut out)?;
     match &resolved {
         Ok(rs) => {
             let root = opts.cache_root.clone().unwrap_or_else(Cache::default_root);

@@ -11,8 +11,8 @@ use super::data::Results;
 use super::group::num;
 use super::resolved::{distinct, labels, Resolved};
 use super::{
-    crossing, mobility, noise_speed, pressure_map, series, spectra, style, trajectory, Colors, Out,
-    SECTION_GEOMETRY, SECTION_NOISE, SECTION_SPECTRA,
+    crossing, mobility, noise_speed, pressure_map, series, spectra, spread, style, trajectory,
+    Colors, Out, SECTION_GEOMETRY, SECTION_NOISE, SECTION_SPECTRA, SECTION_SPEED,
 };
 use crate::store::RunRow;
 use crate::study::ContactModel;
@@ -93,6 +93,37 @@ pub(super) fn noise_speed_figure(ok: &[&RunRow], colors: &Colors, out: &mut Out)
             Ok(())
         }
     }
+}
+
+/// The figures of a study with sampled axes ([`spread`]); nothing (and no missing entry)
+/// for other studies.
+pub(super) fn spread_figures(ok: &[&RunRow], out: &mut Out) -> Result<()> {
+    if !spread::sampled(ok) {
+        return Ok(());
+    }
+    let figs = [
+        (
+            spread::build_ecdf(ok),
+            spread::ECDF_STEM,
+            spread::ECDF_TITLE,
+            spread::ECDF_CAPTION,
+            spread::ECDF_FIGURE,
+        ),
+        (
+            spread::build_dip(ok),
+            spread::DIP_STEM,
+            spread::DIP_TITLE,
+            spread::DIP_CAPTION,
+            spread::DIP_FIGURE,
+        ),
+    ];
+    for (fig, stem, title, caption, figure) in figs {
+        match fig {
+            Ok(f) => out.draw(&f, stem.into(), title.into(), caption.into(), SECTION_SPEED)?,
+            Err(why) => out.miss(figure, why),
+        }
+    }
+    Ok(())
 }
 
 /// Stems `<base>` for a single group, else `<base>_<dip>mrad` (+ `_<n>` among equal dips).

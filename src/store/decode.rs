@@ -73,6 +73,10 @@ pub fn runs_from_batch(b: &RecordBatch) -> Result<Vec<RunRow>> {
     let warnings = b
         .column_by_name("warnings")
         .and_then(|c| c.as_string_opt::<i32>());
+    // Tables written before the column existed have no effective dip angle.
+    let effective = b
+        .column_by_name("effective_dip_angle_mrad")
+        .and_then(|c| c.as_primitive_opt::<Float64Type>());
     let loss = column(b, "loss_of_contact")?
         .as_boolean_opt()
         .ok_or_else(|| store_err("column loss_of_contact is not bool"))?;
@@ -111,6 +115,7 @@ pub fn runs_from_batch(b: &RecordBatch) -> Result<Vec<RunRow>> {
                 elapsed_s: req(opt_f64(elapsed, i), "elapsed_s", i)?,
                 model_version: st(version, "model_version")?,
                 warnings: warnings.and_then(|w| opt_str(w, i)).unwrap_or_default(),
+                effective_dip_angle_mrad: effective.and_then(|c| opt_f64(c, i)),
                 extra: extras
                     .iter()
                     .filter_map(|(n, c)| {
@@ -203,6 +208,7 @@ mod tests {
             elapsed_s: 0.5,
             model_version: "0".into(),
             warnings: String::new(),
+            effective_dip_angle_mrad: None,
             extra,
         }
     }

@@ -59,6 +59,7 @@ pub fn runs_batch(rows: &[RunRow], extra: &[ExtraColumn]) -> Result<RecordBatch>
         f(|r| r.elapsed_s),
         s(|r| &r.model_version),
         s(|r| &r.warnings),
+        fo(|r| r.effective_dip_angle_mrad),
     ];
     for (name, kind) in extra {
         columns.push(extra_array(rows, name, *kind)?);

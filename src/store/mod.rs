@@ -5,6 +5,8 @@
 //!
 //! - `runs.parquet` (one row per job), `force.parquet` (time histories, one row group per
 //!   job), `spectra.parquet` (one-third octave spectra, one row group per job);
+//! - `summary.parquet` ([`summary`]): count, mean and percentiles of the results per
+//!   combination of the non-sampled parameters, rewritten with the tables;
 //! - `manifest.json` ([`write_manifest`]) and `study.resolved.toml` ([`write_text_atomic`]);
 //! - while a study runs, `parts/`: each completed job as three small Parquet files
 //!   ([`write_job_part`]), the journal that makes an interrupted run resumable
@@ -32,6 +34,7 @@ pub mod parquet_io;
 pub mod parts;
 pub mod rows;
 pub mod schema;
+pub mod summary;
 
 pub use crate::io::atomic::{write_text_atomic, FileLock};
 pub use consolidate::{
@@ -48,3 +51,4 @@ pub use schema::{
     force_schema, results_schema_json, runs_schema, spectra_schema, ColumnSpec, ExtraColumn,
     ValueType,
 };
+pub use summary::{write_summary, SUMMARY_FILE};

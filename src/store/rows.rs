@@ -81,6 +81,9 @@ pub struct RunRow {
     /// Plausibility warnings of an ok job (results outside the model's physics), joined
     /// by `"; "`; empty when none.
     pub warnings: String,
+    /// Dip angle of the job's wheel's quasi-static trajectory over the 3-D crossing (mrad;
+    /// None for profile-1d and when the trajectory has no usable transition).
+    pub effective_dip_angle_mrad: Option<f64>,
     /// Swept fields that are not shorthand keys: (column name, value). A column missing
     /// here is null in the table.
     pub extra: Vec<(String, ExtraValue)>,

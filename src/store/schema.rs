@@ -193,6 +193,13 @@ pub const RUNS_COLUMNS: &[ColumnSpec] = &[
         None,
         "plausibility warnings (results outside the model's physics), joined by \"; \"; empty when none",
     ),
+    col(
+        "effective_dip_angle_mrad",
+        F64,
+        true,
+        Some("mrad"),
+        "dip angle of this wheel's quasi-static trajectory over the 3-D crossing (null for profile-1d)",
+    ),
 ];
 
 /// Columns of `force.parquet` (one row per stored time step of each ok job).
@@ -373,6 +380,13 @@ pub fn results_schema_json() -> serde_json::Value {
                 "description":
                     "one row per job, quantity and one-third octave band; one row group per job",
                 "columns": columns_json(SPECTRA_COLUMNS),
+            },
+            "summary.parquet": {
+                "description": "one row per group of runs (the non-sampled parameters) and \
+                    summarised quantity: the group columns first (speed_kmh, dip_angle_mrad, \
+                    move, wheel, contact and the non-sampled swept columns of runs.parquet, \
+                    typed as there), then these",
+                "columns": columns_json(super::summary::SUMMARY_COLUMNS),
             },
         },
     })

@@ -8,9 +8,12 @@
 //! shorthand, path and field name. Integers listed for a decimal field become floats,
 //! so that `100` and `100.0` are the same value (and listing both is an error).
 
+use std::path::Path;
+
 use serde_json::Value as Json;
 
 use super::grid::{shorthand_target, SHORTHANDS};
+use super::sample::{parse_axis_table, AxisTable};
 use super::schema::{field_schema, property_names, study_schema_value};
 use super::{suggest, walk};
 use crate::{Error, Result};
@@ -22,8 +25,11 @@ pub(crate) struct Axis {
     pub key: String,
     /// The field's dotted path.
     pub path: String,
-    /// Its values, in the file's order, integers turned to floats for decimal fields.
+    /// Its values, in the file's order, integers turned to floats for decimal fields; for
+    /// a sampled axis the draws in draw order ([`super::sample`]).
     pub values: Vec<toml::Value>,
+    /// A sampled axis: job k's value is draw k, and k is part of the job's identity.
+    pub sampled: bool,
 }
 
 /// Rewrites `[grid]` with dotted keys: an unquoted `track.bays = [..]` in `[grid]` is a
@@ -32,7 +38,10 @@ pub(crate) fn flatten_grid(raw: &mut toml::Value, origin: &str) -> Result<()> {
     let Some(toml::Value::Table(grid)) = raw.get_mut("grid") else {
         return Ok(());
     };
-    if !grid.values().any(toml::Value::is_table) {
+    if !grid.values().any(|v| {
+        v.as_table()
+            .is_some_and(|t| !super::sample::is_axis_table(t))
+    }) {
         return Ok(());
     }
     let mut flat = toml::Table::new();
@@ -49,8 +58,9 @@ fn flatten_into(
 ) -> Result<()> {
     for (key, value) in table {
         let key = walk::join(prefix, &key);
-        if let toml::Value::Table(inner) = value {
-            flatten_into(&key, inner, out, origin)?;
+        let axis_table = value.as_table().is_some_and(super::sample::is_axis_table);
+        if let (toml::Value::Table(inner), false) = (&value, axis_table) {
+            flatten_into(&key, inner.clone(), out, origin)?;
         } else if out.insert(key.clone(), value).is_some() {
             let reason = "given twice (once quoted, once as dotted keys)";
             return Err(Error::input(origin, format!("grid.{key}"), reason));
@@ -61,7 +71,9 @@ fn flatten_into(
 
 /// Resolves and checks the `[grid]` of a raw study tree: each key to its field, each
 /// value against that field's schema; returns the axes in the documented order.
-pub(crate) fn grid_axes(raw: &toml::Value, origin: &str) -> Result<Vec<Axis>> {
+/// Table-valued keys are sampled axes or folders of files ([`super::sample`], `dir` the
+/// study's folder).
+pub(crate) fn grid_axes(raw: &toml::Value, origin: &str, dir: &Path) -> Result<Vec<Axis>> {
     let root = study_schema_value();
     let Some(grid) = raw.get("grid") else {
         return Ok(Vec::new());
@@ -86,12 +98,25 @@ pub(crate) fn grid_axes(raw: &toml::Value, origin: &str) -> Result<Vec<Axis>> {
             ));
         }
         let leaf = field_schema(root, &path).expect("resolve_key returns existing paths");
-        let Some(items) = list.as_array() else {
-            return Err(Error::input(
-                origin,
-                &field,
-                format!("expected a list, found {}", walk::describe(list)),
-            ));
+        let leaf = super::schema::deref(root, leaf);
+        let (items, sampled) = match list {
+            toml::Value::Array(items) => (items.clone(), false),
+            toml::Value::Table(t) => match parse_axis_table(t, leaf, dir, origin, &field)? {
+                AxisTable::Sampled(s) => (s.draw(), true),
+                AxisTable::Files(files) => {
+                    (files.into_iter().map(toml::Value::String).collect(), false)
+                }
+            },
+            other => {
+                return Err(Error::input(
+                    origin,
+                    &field,
+                    format!(
+                        "expected a list, or a table of a sampled axis or a folder, found {}",
+                        walk::describe(other)
+                    ),
+                ))
+            }
         };
         if items.is_empty() {
             return Err(Error::input(
@@ -102,14 +127,21 @@ pub(crate) fn grid_axes(raw: &toml::Value, origin: &str) -> Result<Vec<Axis>> {
         }
         let mut values: Vec<toml::Value> = Vec::with_capacity(items.len());
         for (i, item) in items.iter().enumerate() {
-            walker.check(leaf, item, &format!("{field}[{i}]"))?;
+            let at = if sampled {
+                format!("{field} (draw {i})")
+            } else {
+                format!("{field}[{i}]")
+            };
+            walker.check(leaf, item, &at)?;
             let value = normalise(leaf, item);
-            if let Some(j) = values.iter().position(|v| *v == value) {
-                return Err(Error::input(
-                    origin,
-                    format!("{field}[{i}]"),
-                    format!("the value {value} is listed twice (also at [{j}])"),
-                ));
+            if !sampled {
+                if let Some(j) = values.iter().position(|v| *v == value) {
+                    return Err(Error::input(
+                        origin,
+                        format!("{field}[{i}]"),
+                        format!("the value {value} is listed twice (also at [{j}])"),
+                    ));
+                }
             }
             values.push(value);
         }
@@ -117,6 +149,7 @@ pub(crate) fn grid_axes(raw: &toml::Value, origin: &str) -> Result<Vec<Axis>> {
             key: key.clone(),
             path,
             values,
+            sampled,
         });
     }
     axes.sort_by_key(|a| axis_rank(&a.path));

@@ -252,7 +252,13 @@ impl Combiner {
 
     /// The study and id of the job that takes value `picks[k]` of axis k; None if a swept
     /// table does not deserialise.
-    pub fn job(&mut self, picks: &[usize], axes: &[Axis]) -> Option<(StudyFile, String)> {
+    /// `samples`: the job's sampled-axis indices, hashed after the parameters.
+    pub fn job(
+        &mut self,
+        picks: &[usize],
+        axes: &[Axis],
+        samples: &[(String, usize)],
+    ) -> Option<(StudyFile, String)> {
         // The first slot whose member differs from the previous job's: hash from there.
         let mut first_changed = TABLES.len();
         for (i, s) in self.swept.iter_mut().enumerate() {
@@ -289,6 +295,7 @@ impl Combiner {
         let mut last = hashers[TABLES.len()].clone();
         self.hashers = hashers;
         last.update(b"}");
+        jobid::add_samples(&mut last, samples);
         let id = jobid::id_of(&last);
         let mut file = self.base.clone();
         for (s, key) in self.swept.iter().zip(&self.previous) {
@@ -309,7 +316,7 @@ mod tests {
     /// tree with the job's values, and its id against [`jobid::job_id`].
     fn compare(text: &str) -> usize {
         let loaded = parse_study_str(text, "s.toml", Path::new(".")).unwrap();
-        let axes = super::super::axes::grid_axes(&loaded.raw, "s.toml").unwrap();
+        let axes = super::super::axes::grid_axes(&loaded.raw, "s.toml", &loaded.dir).unwrap();
         let mut raw = loaded.raw.clone();
         raw.as_table_mut().unwrap().remove("grid");
         let mut base = loaded.file.clone();
@@ -324,7 +331,7 @@ mod tests {
                 super::super::grid::set_path(&mut whole, &axis.path, axis.values[k].clone());
             }
             let expected: StudyFile = whole.try_into().unwrap();
-            let (file, id) = combiner.job(&picks, &axes).unwrap();
+            let (file, id) = combiner.job(&picks, &axes, &[]).unwrap();
             assert_eq!(file, expected, "job {index}");
             assert_eq!(id, jobid::job_id(&expected), "job {index}");
         }

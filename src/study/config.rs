@@ -18,7 +18,7 @@ pub struct StudyFile {
     /// the tables below (`"track.pad_stiffness_kn_per_mm"`) or the shorthands `speed_kmh`,
     /// `dip_angle_mrad`, `move`, `wheel`, `contact` (= `contact.model`).
     #[schemars(schema_with = "crate::study::schema::grid_schema")]
-    pub grid: std::collections::BTreeMap<String, Vec<toml::Value>>,
+    pub grid: std::collections::BTreeMap<String, toml::Value>,
     pub vehicle: VehicleConfig,
     pub track: TrackConfig,
     pub crossing: CrossingConfig,
@@ -126,6 +126,17 @@ pub struct VehicleConfig {
     /// Prescribed lateral shift of the wheel relative to the rails (towards the field
     /// side positive).
     pub lateral_shift_mm: f64,
+    /// Hollow wear of the wheel profile: depth at the tread datum (0 = new profile;
+    /// docs/field_spread.md, "Hollow wear").
+    #[schemars(range(min = 0, max = 5))]
+    pub wheel_hollow_depth_mm: f64,
+    /// Hollow wear: width of the worn band, centred on the tread datum.
+    #[schemars(extend("exclusiveMinimum" = 0), range(max = 100))]
+    pub wheel_hollow_width_mm: f64,
+    /// Hollow wear: centre of the worn band from the tread datum (+ towards the field side,
+    /// − towards the flange).
+    #[schemars(range(min = -30, max = 30))]
+    pub wheel_hollow_centre_mm: f64,
     /// `wheel = "flexible"`: the generic freight-wheel cross-section (metres).
     pub wheel_geometry: super::wheel::WheelGeometry,
     /// `wheel = "flexible"`: a closed r–z outline (CSV `r_m, z_m`) replacing
@@ -155,6 +166,9 @@ impl Default for VehicleConfig {
             wheel_profile: "S1002".into(),
             wheel_radius_mm: 460.0,
             lateral_shift_mm: 0.0,
+            wheel_hollow_depth_mm: 0.0,
+            wheel_hollow_width_mm: 40.0,
+            wheel_hollow_centre_mm: 0.0,
             wheel_geometry: super::wheel::WheelGeometry::default(),
             wheel_outline: None,
             wheel_modes_max_hz: 4000.0,
@@ -375,6 +389,13 @@ pub struct CrossingConfig {
     pub flangeway_mm: f64,
     /// `kind = "generic"`: end of the wing rail.
     pub wing_end_x_m: f64,
+    /// `kind = "generic"`: the wheel the crossing is designed for (its rigid trajectory is
+    /// the V of `dip_angle_mrad`): a built-in name or a file, new (unworn), relative to the
+    /// study file. Every job's own wheel (`vehicle.wheel_profile`, its wear and lateral
+    /// shift) then runs over that same geometry (docs/field_spread.md).
+    pub design_wheel_profile: String,
+    /// `kind = "generic"`: the design wheel's lateral shift (+ towards the field side).
+    pub design_lateral_shift_mm: f64,
     /// `kind = "measured"`: a CONTACT slices file (`.slcs`), a `SectionPosition<Name>.txt`
     /// file or a folder holding `SectionPositionCrossing.txt`, relative to the study file.
     pub file: Option<String>,
@@ -406,6 +427,8 @@ impl Default for CrossingConfig {
             nose_top_radius_mm: 0.0,
             flangeway_mm: 44.0,
             wing_end_x_m: 1.0,
+            design_wheel_profile: "S1002".into(),
+            design_lateral_shift_mm: 0.0,
             file: None,
             tcp_position_m: 0.0,
             mirror_y: false,

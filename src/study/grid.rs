@@ -58,6 +58,9 @@ pub struct Job {
     /// The swept fields: dotted path (shorthands expanded) → value, in axis order.
     /// Numbers are floats wherever the field is a decimal number.
     pub swept: Vec<(String, toml::Value)>,
+    /// The sampled axes' draw indices ([`super::sample`]): dotted path → k, in axis order;
+    /// part of the job id.
+    pub samples: Vec<(String, usize)>,
 }
 
 /// The field a shorthand stands for.
@@ -96,7 +99,7 @@ pub fn expand(loaded: &LoadedStudy) -> Result<Vec<Job>> {
 /// above [`MAX_JOBS`]; nothing is expanded.
 pub fn job_count(loaded: &LoadedStudy) -> Result<usize> {
     let origin = loaded.origin();
-    let axes = grid_axes(&loaded.raw, &origin)?;
+    let axes = grid_axes(&loaded.raw, &origin, &loaded.dir)?;
     count(&axes, &origin)
 }
 
@@ -132,7 +135,7 @@ pub fn for_each_job(
     mut visit: impl FnMut(Job) -> Result<()>,
 ) -> Result<usize> {
     let origin = loaded.origin();
-    let axes = grid_axes(&loaded.raw, &origin)?;
+    let axes = grid_axes(&loaded.raw, &origin, &loaded.dir)?;
     let lengths: Vec<usize> = axes.iter().map(|a| a.values.len()).collect();
     let total = count(&axes, &origin)?;
     let mut base = loaded.raw.clone();
@@ -144,7 +147,16 @@ pub fn for_each_job(
         // Nothing swept: the job is the file, which was walked against the schema.
         let file = loaded.file.clone();
         let id = jobid::job_id(&file);
-        let job = checked_job(loaded, file, id, 0, Vec::new(), &axes, &[], &mut checked)?;
+        let job = checked_job(
+            loaded,
+            file,
+            id,
+            0,
+            (Vec::new(), Vec::new()),
+            &axes,
+            &[],
+            &mut checked,
+        )?;
         visit(job)?;
         return Ok(1);
     }
@@ -159,7 +171,16 @@ pub fn for_each_job(
             .zip(&picks)
             .map(|(axis, &k)| (axis.path.clone(), axis.values[k].clone()))
             .collect();
-        let (file, id) = match combiner.as_mut().and_then(|c| c.job(&picks, &axes)) {
+        let samples: Vec<(String, usize)> = axes
+            .iter()
+            .zip(&picks)
+            .filter(|(axis, _)| axis.sampled)
+            .map(|(axis, &k)| (axis.path.clone(), k))
+            .collect();
+        let made = combiner
+            .as_mut()
+            .and_then(|c| c.job(&picks, &axes, &samples));
+        let (file, id) = match made {
             Some(made) => made,
             None => {
                 // The whole tree, as the combiner's tables would be: its error names the job.
@@ -175,11 +196,20 @@ pub fn for_each_job(
                         &picks,
                     )
                 })?;
-                let id = jobid::job_id(&file);
+                let id = jobid::job_id_sampled(&file, &samples);
                 (file, id)
             }
         };
-        let job = checked_job(loaded, file, id, index, swept, &axes, &picks, &mut checked)?;
+        let job = checked_job(
+            loaded,
+            file,
+            id,
+            index,
+            (swept, samples),
+            &axes,
+            &picks,
+            &mut checked,
+        )?;
         let key = u64::from_str_radix(&job.id, 16).expect("job ids are hex");
         if let Some(&other) = seen.get(&key) {
             return Err(Error::input(
@@ -197,6 +227,9 @@ pub fn for_each_job(
     Ok(total)
 }
 
+/// A job's swept (path, value) pairs and its sampled axes' (path, draw index) pairs.
+type Picked = (Vec<(String, toml::Value)>, Vec<(String, usize)>);
+
 /// A job of the grid (`id` its [`jobid::job_id`]), checked for consistency and for its
 /// files' existence.
 #[allow(clippy::too_many_arguments)]
@@ -205,7 +238,7 @@ fn checked_job(
     file: StudyFile,
     id: String,
     index: usize,
-    swept: Vec<(String, toml::Value)>,
+    (swept, samples): Picked,
     axes: &[Axis],
     picks: &[usize],
     checked: &mut FilesChecked,
@@ -219,6 +252,7 @@ fn checked_job(
         id,
         file,
         swept,
+        samples,
     })
 }
 
@@ -228,7 +262,7 @@ fn checked_job(
 #[derive(Debug, Default)]
 struct FilesChecked {
     paths: HashSet<String>,
-    names: [HashMap<String, bool>; 3],
+    names: [HashMap<String, bool>; 4],
 }
 
 /// The files a job reads (the path fields, and name-or-file fields naming a file) must
@@ -238,8 +272,12 @@ fn check_files(file: &StudyFile, loaded: &LoadedStudy, checked: &mut FilesChecke
         ("vehicle.wheel_profile", &file.vehicle.wheel_profile),
         ("crossing.rail_profile", &file.crossing.rail_profile),
         ("noise.roughness", &file.noise.roughness),
+        (
+            "crossing.design_wheel_profile",
+            &file.crossing.design_wheel_profile,
+        ),
     ];
-    let mut maybe: [Option<&String>; 3] = [None; 3];
+    let mut maybe: [Option<&String>; 4] = [None; 4];
     for ((key, v), (known, out)) in named.iter().zip(checked.names.iter_mut().zip(&mut maybe)) {
         let is_path = match known.get(v.as_str()) {
             Some(&is_path) => is_path,
@@ -259,6 +297,7 @@ fn check_files(file: &StudyFile, loaded: &LoadedStudy, checked: &mut FilesChecke
         ("vehicle.wheel_profile", maybe[0]),
         ("crossing.rail_profile", maybe[1]),
         ("noise.roughness", maybe[2]),
+        ("crossing.design_wheel_profile", maybe[3]),
     ];
     let checked = &mut checked.paths;
     for (field, path) in fields {

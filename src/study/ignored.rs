@@ -7,8 +7,8 @@
 //!
 //! | fields | read when |
 //! |---|---|
-//! | `vehicle.wheel_profile` | `crossing.kind` is `generic` or `measured` (the 3-D surfaces) |
-//! | `crossing.rail_profile`, `angle_1_in`, `nose_tip_x_m`, `nose_full_height_x_m`, `vertical_curve_m`, `nose_top_radius_mm`, `flangeway_mm`, `wing_end_x_m` | `crossing.kind = "generic"` |
+//! | `vehicle.wheel_profile`, `wheel_hollow_depth_mm`, `wheel_hollow_width_mm` | `crossing.kind` is `generic` or `measured` (the 3-D surfaces) |
+//! | `crossing.rail_profile`, `angle_1_in`, `nose_tip_x_m`, `nose_full_height_x_m`, `vertical_curve_m`, `nose_top_radius_mm`, `flangeway_mm`, `wing_end_x_m`, `design_wheel_profile`, `design_lateral_shift_mm` | `crossing.kind = "generic"` |
 //! | `crossing.file`, `tcp_position_m`, `mirror_y`, `y_offset_mm`, `z_offset_mm` | `crossing.kind = "measured"` |
 //! | `crossing.table` | `crossing.kind = "profile-1d"` |
 //! | `crossing.two_contact_length_mm` | the generic 1-D pair (`profile-1d` without a table) |
@@ -39,7 +39,12 @@ fn generic_pair(s: &StudyFile) -> bool {
 
 const RULES: &[Rule] = &[
     Rule {
-        fields: &["vehicle.wheel_profile"],
+        fields: &[
+            "vehicle.wheel_profile",
+            "vehicle.wheel_hollow_depth_mm",
+            "vehicle.wheel_hollow_width_mm",
+            "vehicle.wheel_hollow_centre_mm",
+        ],
         used: |s| s.crossing.kind.is_3d(),
         when: "only the 3-D crossings read it (crossing.kind = \"generic\" or \"measured\")",
     },
@@ -53,6 +58,8 @@ const RULES: &[Rule] = &[
             "crossing.nose_top_radius_mm",
             "crossing.flangeway_mm",
             "crossing.wing_end_x_m",
+            "crossing.design_wheel_profile",
+            "crossing.design_lateral_shift_mm",
         ],
         used: |s| s.crossing.kind == CrossingKind::Generic,
         when: "only the generic 3-D crossing reads it (crossing.kind = \"generic\")",

@@ -9,6 +9,11 @@
 //!   sorted recursively, no whitespace; numbers as serde_json writes them (shortest
 //!   round-trip form, `100.0` for a decimal field), absent optional fields as `null`.
 //!
+//! A job of a sampled grid axis ([`super::sample`]) adds its sample indices after the
+//! canonical JSON: ‖ "\nsamples:" ‖ canonical JSON of `{ "<dotted path>": k, … }`
+//! ([`job_id_sampled`]), so that two draws of the same value are two jobs; a job without
+//! sampled axes hashes nothing more, and keeps its id.
+//!
 //! Everything else counts, `simulation.output_every` included (it changes the stored
 //! force table). The same job always has the same id; any physics field that differs
 //! gives a different id. The golden test in `tests/study.rs` freezes the default job's id:
@@ -26,6 +31,28 @@ pub fn job_id(file: &StudyFile) -> String {
     let mut hasher = id_hasher();
     hasher.update(canonical_parameters(file).as_bytes());
     id_of(&hasher)
+}
+
+/// The job id of a job of sampled axes: [`job_id`] with the sample indices `samples`
+/// (dotted path, draw index) hashed after the parameters; [`job_id`] when there are none.
+pub fn job_id_sampled(file: &StudyFile, samples: &[(String, usize)]) -> String {
+    let mut hasher = id_hasher();
+    hasher.update(canonical_parameters(file).as_bytes());
+    add_samples(&mut hasher, samples);
+    id_of(&hasher)
+}
+
+/// Hashes the sample indices after the canonical parameters (nothing when empty).
+pub(crate) fn add_samples(hasher: &mut blake3::Hasher, samples: &[(String, usize)]) {
+    if samples.is_empty() {
+        return;
+    }
+    let map: serde_json::Map<String, serde_json::Value> = samples
+        .iter()
+        .map(|(p, k)| (p.clone(), serde_json::Value::from(*k)))
+        .collect();
+    hasher.update(b"\nsamples:");
+    hasher.update(canonical_json(&serde_json::Value::Object(map)).as_bytes());
 }
 
 /// The hasher of [`job_id`] before the canonical parameters: it has taken the prefix and
@@ -72,12 +99,23 @@ mod tests {
         let mut other = base.clone();
         other.study.name = "another".into();
         other.study.description = "words".into();
-        other
-            .grid
-            .insert("speed_kmh".into(), vec![toml::Value::Float(80.0)]);
+        other.grid.insert(
+            "speed_kmh".into(),
+            toml::Value::Array(vec![toml::Value::Float(80.0)]),
+        );
         assert_eq!(job_id(&base), job_id(&other));
         assert_eq!(job_id(&base).len(), JOB_ID_HEX_DIGITS);
         assert!(job_id(&base).chars().all(|c| c.is_ascii_hexdigit()));
+    }
+
+    #[test]
+    fn sample_index_changes_the_id_only_when_there_is_one() {
+        let base = StudyFile::default();
+        assert_eq!(job_id_sampled(&base, &[]), job_id(&base));
+        let a = job_id_sampled(&base, &[("vehicle.lateral_shift_mm".into(), 0)]);
+        let b = job_id_sampled(&base, &[("vehicle.lateral_shift_mm".into(), 1)]);
+        assert_ne!(a, job_id(&base));
+        assert_ne!(a, b);
     }
 
     #[test]

@@ -24,6 +24,7 @@ pub mod noise;
 pub mod parse;
 pub mod report;
 pub mod resolve;
+mod sample;
 pub mod schema;
 mod suggest;
 pub mod train;

@@ -71,7 +71,7 @@ pub fn parse_study_str(text: &str, origin: &str, dir: &Path) -> Result<LoadedStu
         .remove("grid");
     let root = schema::study_schema_value();
     walk::Walker { root, origin }.check(root, &tables, "")?;
-    axes::grid_axes(&raw, origin)?;
+    axes::grid_axes(&raw, origin, dir)?;
     let file: StudyFile = raw
         .clone()
         .try_into()

@@ -26,7 +26,7 @@ pub fn check_report_of(loaded: &LoadedStudy, jobs: &[Job], total: usize) -> Stri
         total,
         if total == 1 { "" } else { "s" }
     );
-    let axes = grid_axes(&loaded.raw, &loaded.origin()).unwrap_or_default();
+    let axes = grid_axes(&loaded.raw, &loaded.origin(), &loaded.dir).unwrap_or_default();
     let columns: Vec<String> = axes.iter().map(|a| swept_column_name(&a.path)).collect();
     if !columns.is_empty() {
         let sizes: Vec<String> = axes

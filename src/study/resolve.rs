@@ -40,9 +40,10 @@ pub const PATH_FIELDS: [&str; 4] = [
 /// Tells whether a value of a name-or-path field is a built-in name.
 pub type IsBuiltin = fn(&str) -> bool;
 
-pub const NAME_OR_PATH_FIELDS: [(&str, IsBuiltin); 3] = [
+pub const NAME_OR_PATH_FIELDS: [(&str, IsBuiltin); 4] = [
     ("vehicle.wheel_profile", is_builtin_profile),
     ("crossing.rail_profile", is_builtin_profile),
+    ("crossing.design_wheel_profile", is_builtin_profile),
     ("noise.roughness", is_builtin_roughness),
 ];
 
@@ -88,6 +89,10 @@ pub fn with_resolved_paths(file: &StudyFile, dir: &Path) -> StudyFile {
     for (key, p) in [
         ("vehicle.wheel_profile", &mut out.vehicle.wheel_profile),
         ("crossing.rail_profile", &mut out.crossing.rail_profile),
+        (
+            "crossing.design_wheel_profile",
+            &mut out.crossing.design_wheel_profile,
+        ),
         ("noise.roughness", &mut out.noise.roughness),
     ] {
         if is_path_value(key, p) {

@@ -39,26 +39,65 @@ pub fn study_schema_json() -> String {
 /// The schema of `[grid]`: the shorthand keys with their element types, and any other key
 /// (a dotted path, checked against the tables by [`super::grid`]) as a non-empty list.
 pub fn grid_schema(generator: &mut SchemaGenerator) -> Schema {
-    let numbers = json_schema!({ "type": "array", "items": { "type": "number" }, "minItems": 1 });
-    let list_of = |items: Schema| json_schema!({ "type": "array", "items": items, "minItems": 1 });
-    json_schema!({
-        "description": "The Cartesian product of these lists is the set of jobs. Keys are the \
-            shorthands speed_kmh (vehicle.speed_kmh), dip_angle_mrad (crossing.dip_angle_mrad), \
-            move (vehicle.move), wheel (vehicle.wheel), contact (contact.model), or the dotted \
-            path of any other field, e.g. \"track.pad_stiffness_kn_per_mm\".",
+    let number = json_schema!({ "type": "number" });
+    let num = |extra: serde_json::Value| {
+        let mut props = serde_json::Map::new();
+        for k in extra
+            .as_array()
+            .expect("names")
+            .iter()
+            .filter_map(|k| k.as_str())
+        {
+            props.insert(k.to_owned(), number.clone().to_value());
+        }
+        serde_json::json!({ "type": "object", "properties": props, "additionalProperties": false })
+    };
+    let sampled = json_schema!({
+        "description": "A sampled axis: n draws of one distribution from a ChaCha8 generator \
+            seeded with seed (docs/field_spread.md), or { folder = \"dir\" }: the \
+            profile files of a folder.",
         "type": "object",
         "properties": {
-            "speed_kmh": numbers.clone(),
-            "dip_angle_mrad": numbers,
+            "normal": num(serde_json::json!(["mean", "sd"])),
+            "uniform": num(serde_json::json!(["low", "high"])),
+            "lognormal": num(serde_json::json!(["mu", "sigma"])),
+            "choice": {
+                "type": "object",
+                "properties": {
+                    "values": { "type": "array", "minItems": 1 },
+                    "weights": { "type": "array", "items": { "type": "number", "minimum": 0 } }
+                },
+                "required": ["values"],
+                "additionalProperties": false
+            },
+            "n": { "type": "integer", "minimum": 1 },
+            "seed": { "type": "integer", "minimum": 0 },
+            "folder": { "type": "string" }
+        },
+        "additionalProperties": false
+    });
+    let numbers = json_schema!({ "type": "array", "items": { "type": "number" }, "minItems": 1 });
+    let list_of = |items: Schema| json_schema!({ "type": "array", "items": items, "minItems": 1 });
+    let either = |list: Schema| json_schema!({ "anyOf": [list, sampled.clone()] });
+    json_schema!({
+        "description": "The Cartesian product of these axes is the set of jobs: each a list of \
+            values or a sampled axis. Keys are the shorthands speed_kmh (vehicle.speed_kmh), \
+            dip_angle_mrad (crossing.dip_angle_mrad), move (vehicle.move), wheel \
+            (vehicle.wheel), contact (contact.model), or the dotted path of any other field, \
+            e.g. \"track.pad_stiffness_kn_per_mm\".",
+        "type": "object",
+        "properties": {
+            "speed_kmh": either(numbers.clone()),
+            "dip_angle_mrad": either(numbers),
             "move": list_of(generator.subschema_for::<Move>()),
             "wheel": list_of(generator.subschema_for::<WheelModel>()),
             "contact": list_of(generator.subschema_for::<ContactModel>()),
         },
-        "additionalProperties": {
+        "additionalProperties": either(json_schema!({
             "type": "array",
             "items": { "type": ["number", "string", "boolean"] },
             "minItems": 1
-        },
+        })),
         "default": {}
     })
 }

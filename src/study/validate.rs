@@ -103,6 +103,10 @@ fn check_names(study: &StudyFile) -> Check {
     let names = [
         ("vehicle.wheel_profile", &study.vehicle.wheel_profile),
         ("crossing.rail_profile", &study.crossing.rail_profile),
+        (
+            "crossing.design_wheel_profile",
+            &study.crossing.design_wheel_profile,
+        ),
         ("noise.roughness", &study.noise.roughness),
     ];
     for (field, v) in names {
