@@ -201,6 +201,44 @@ fn one_designed_crossing_many_wheels_and_hollow_wheels_dip_more() {
     assert!((dip(&own) - 12.0).abs() < 0.1, "{}", dip(&own));
 }
 
+#[test]
+fn a_folder_of_profiles_is_an_axis_and_measured_profiles_wear_too() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("profiles");
+    fs::create_dir(&dir).unwrap();
+    fs::copy(common::data("MBench_S1002_v3.prw"), dir.join("b_s1002.prw")).unwrap();
+    fs::copy(common::data("circ_r100.prw"), dir.join("a_circle.prw")).unwrap();
+    fs::write(dir.join("notes.md"), "not a profile").unwrap();
+    let text = "[grid]\n\"vehicle.wheel_profile\" = { folder = \"profiles\" }\n";
+    let loaded = parse_study_str(text, "s.toml", tmp.path()).unwrap();
+    let jobs = expand(&loaded).unwrap();
+    let profiles: Vec<&str> = jobs
+        .iter()
+        .map(|j| j.file.vehicle.wheel_profile.as_str())
+        .collect();
+    assert_eq!(profiles, ["profiles/a_circle.prw", "profiles/b_s1002.prw"]);
+    // An empty or missing folder is refused, naming the field.
+    fs::create_dir(tmp.path().join("empty")).unwrap();
+    for folder in ["empty", "absent"] {
+        let text = format!("[grid]\n\"vehicle.wheel_profile\" = {{ folder = \"{folder}\" }}\n");
+        match parse_study_str(&text, "s.toml", tmp.path()) {
+            Err(railimpact::Error::Input { field, .. }) => {
+                assert_eq!(field, "grid.vehicle.wheel_profile.folder")
+            }
+            other => panic!("{folder}: {other:?}"),
+        }
+    }
+    // The SIMPACK S1002 hollow-worn: the depth at the datum is the parameter.
+    let p = railimpact::geometry::load_profile_as(
+        common::data("MBench_S1002_v3.prw"),
+        railimpact::geometry::ProfileKind::Wheel,
+    )
+    .unwrap();
+    let worn = railimpact::geometry::wear::hollow_worn(&p, 1.5e-3, 0.05, 0.0).unwrap();
+    let depth = worn.z_at(0.0).unwrap() - p.z_at(0.0).unwrap();
+    assert!((depth - 1.5e-3).abs() < 1e-9, "{depth}");
+}
+
 fn python() -> Option<std::path::PathBuf> {
     std::env::var_os("RAILIMPACT_PYTHON")
         .map(Into::into)
@@ -249,6 +287,9 @@ green_duration_s = 0.1
         String::from_utf8_lossy(&run.stderr)
     );
     assert!(out.join("summary.parquet").is_file());
+    // The report draws the distributions; the dip figure needs a 3-D crossing.
+    assert!(out.join("plots/spread_ecdf.png").is_file());
+    assert!(!out.join("plots/dip_shift.png").exists());
     let s = common::railimpact(
         &[
             "summary",
@@ -266,6 +307,29 @@ green_duration_s = 0.1
     assert_eq!(lines.len(), 3, "{text}");
     assert!(lines[0].starts_with("speed_kmh,dip_angle_mrad,move,wheel,contact,quantity,count"));
     assert!(lines[1].contains(",facing,") && lines[1].contains(",peak_force_n,7,"));
+    // One thread: the same jobs (draws), the same results.
+    let out1 = tmp.path().join("out1");
+    let one = common::railimpact(
+        &[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out1.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+            "--no-plots",
+        ],
+        &cache,
+    );
+    assert!(
+        one.status.success(),
+        "{}",
+        String::from_utf8_lossy(&one.stderr)
+    );
+    let s1 = common::railimpact(&["summary", out1.to_str().unwrap(), "--csv"], &cache);
+    let s2 = common::railimpact(&["summary", out.to_str().unwrap(), "--csv"], &cache);
+    assert_eq!(s1.stdout, s2.stdout);
     let bad = common::railimpact(&["summary", tmp.path().to_str().unwrap()], &cache);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("runs.parquet"));
