@@ -123,6 +123,8 @@ pub fn run_study(loaded: &LoadedStudy, opts: &RunOptions) -> Result<RunReport> {
 /// Runs the jobs of a plan ([`plan_study`] with `keep_jobs`; the caller has applied the
 /// limits and shown the warnings) into `opts.out_dir`; as [`run_study`] otherwise.
 pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result<RunReport> {
+    // The lock timeout is read now, so a bad setting stops the run before its first job.
+    crate::io::lock::LockOptions::from_env()?;
     let started = Instant::now();
     let start_time = SystemTime::now();
     let stats_before = opts.cache.stats();

@@ -172,37 +172,6 @@ pub fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
     })
 }
 
-/// An exclusive advisory lock (`flock`) on a file, released when dropped. Serialises
-/// consolidations of one results folder across processes (and, where the file system
-/// supports it, across hosts).
-pub struct FileLock {
-    _file: File,
-}
-
-impl FileLock {
-    /// Blocks until the lock on `path` (created if missing) is held.
-    pub fn exclusive(path: &Path) -> Result<Self> {
-        let file = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(path)
-            .map_err(|e| Error::io(path, e))?;
-        use std::os::unix::io::AsRawFd;
-        loop {
-            // SAFETY: the descriptor is open for the lifetime of `file`.
-            if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } == 0 {
-                return Ok(FileLock { _file: file });
-            }
-            let err = std::io::Error::last_os_error();
-            if err.kind() != std::io::ErrorKind::Interrupted {
-                return Err(Error::io(path, err));
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

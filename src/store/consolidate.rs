@@ -21,7 +21,8 @@
 //!   A part whose files cannot be read is kept and reported, and the job's previous
 //!   consolidated rows (if any) are used; an incomplete part abandoned for more than
 //!   [`super::atomic::STALE_TEMP_AGE`] is deleted.
-//! - **Concurrency.** An exclusive lock on `<dir>/parts/.lock` ([`lock_results`])
+//! - **Concurrency.** An exclusive lock on `<dir>/parts/.lock` ([`lock_results`], an
+//!   `O_EXCL` lock file with owner and heartbeat, safe on NFS: [`crate::io::lock`])
 //!   serialises consolidations of one folder (and the drawing of its figures); parts may
 //!   be written meanwhile (those not yet listed are kept; a part replaced after it was
 //!   read is kept too, for its writer's own consolidation).
@@ -41,7 +42,8 @@ use super::parts::{
 };
 use super::rows::{JobStatus, RunRow};
 use super::schema::{force_schema, runs_schema, spectra_schema, ExtraColumn, ValueType};
-use crate::io::atomic::{remove_stale_temps, sync_dir, FileLock};
+use crate::io::atomic::{remove_stale_temps, sync_dir};
+use crate::io::lock::FileLock;
 use crate::{Error, Result};
 
 /// The lock file of a results folder, inside its parts folder.

@@ -33,7 +33,8 @@ pub mod parts;
 pub mod rows;
 pub mod schema;
 
-pub use crate::io::atomic::{write_text_atomic, FileLock};
+pub use crate::io::atomic::write_text_atomic;
+pub use crate::io::lock::FileLock;
 pub use consolidate::{
     consolidate, consolidate_locked, consolidation_needed, lock_results, ConsolidateReport,
 };
