@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 mod calibrate;
 mod geometry;
 mod noise;
+mod slurm;
 mod wheel;
 
 /// Wheel–rail impact loads and impact noise at railway crossings.
@@ -34,6 +35,12 @@ enum Command {
     /// study, per shard, and the cache entries still missing; exit 0 when complete, 1
     /// otherwise.
     Status(StatusArgs),
+    /// The study as a Slurm job array (one task per shard) and a dependent job that
+    /// consolidates the tables and reports the status; printed as a submission script, or
+    /// submitted with --submit.
+    Slurm(slurm::SlurmArgs),
+    /// Merge the parts of a results folder into its tables without running a job.
+    Consolidate(slurm::ConsolidateArgs),
     /// Track model outputs.
     Track {
         #[command(subcommand)]
@@ -356,6 +363,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<i32> {
         Command::Run(a) => run(a),
         Command::Check(a) => check(a),
         Command::Status(a) => status(a),
+        Command::Slurm(a) => slurm::slurm(a),
+        Command::Consolidate(a) => slurm::consolidate(a),
         Command::Plot { results_dir, dir } => {
             let opts = railimpact::plot::PlotOptions {
                 cache_root: Some(cache_root(&dir)),

@@ -16,6 +16,9 @@
 //!   <out>/manifest.json                   (unless nothing ran and nothing changed)
 //! ```
 //!
+//! `collect.rs`: consolidation alone (`railimpact consolidate`); `slurm.rs`: a study as a
+//! Slurm job array with a dependent consolidation job (`railimpact slurm`).
+//!
 //! - **Resume.** The per-job parts are the journal: a rerun skips every job whose part (or
 //!   consolidated row) says ok, so rerunning a finished study runs nothing and writes
 //!   nothing (it succeeds on a full disk); a killed run restarts where it stopped; shards of one study may write
@@ -38,14 +41,17 @@
 //! - [`available_threads`]: the CPUs this process may use (`threads.rs`); [`cap_threads`]
 //!   lowers a request above them.
 
+mod collect;
 pub mod estimate;
 mod job;
 pub mod preflight;
 mod progress;
 mod schedule;
+pub mod slurm;
 pub mod status;
 mod threads;
 
+pub use collect::consolidate_results;
 pub use estimate::{Estimate, Limits, MemoryLimit};
 pub use preflight::{plan_study, Plan, PlanOptions};
 pub use status::{status, StatusReport};
@@ -267,8 +273,14 @@ fn run_jobs(
     pool.install(|| scheduler.run(threads + 1))
 }
 
-/// The jobs of shard `(i, n)` (all without a shard); a bad shard is a usage error.
-fn select_shard(jobs: &[Job], shard: Option<(usize, usize)>) -> Result<Vec<&Job>> {
+/// The shard (1-based, of `n` ≥ 1) of the job with index `index`: index ≡ shard − 1 (mod n).
+pub fn shard_of(index: usize, n: usize) -> usize {
+    index % n + 1
+}
+
+/// The jobs of shard `(i, n)` (all without a shard), in study order; a bad shard is a
+/// usage error.
+pub fn select_shard(jobs: &[Job], shard: Option<(usize, usize)>) -> Result<Vec<&Job>> {
     let Some((i, n)) = shard else {
         return Ok(jobs.iter().collect());
     };
@@ -279,7 +291,7 @@ fn select_shard(jobs: &[Job], shard: Option<(usize, usize)>) -> Result<Vec<&Job>
             format!("{i}/{n}: expected I/N with 1 ≤ I ≤ N"),
         ));
     }
-    Ok(jobs.iter().filter(|j| j.index % n == i - 1).collect())
+    Ok(jobs.iter().filter(|j| shard_of(j.index, n) == i).collect())
 }
 
 /// The study as saved in `study.resolved.toml`: defaults written out, and every path (the

@@ -92,9 +92,9 @@ fn load_source(dir: &Path) -> Result<LoadedStudy> {
     study::parse_study_str(&text, &origin, Path::new(folder))
 }
 
-/// The status of the results folder `dir` (module docs); `shards`: also count per shard
-/// of that many; `cache`: where to look for the entries the pending jobs need.
-pub fn status(dir: &Path, shards: Option<usize>, cache: &Cache) -> Result<StatusReport> {
+/// The study of the results folder `dir`; a path that is not the results folder of a
+/// `railimpact run` is bad input.
+pub(crate) fn results_study(dir: &Path) -> Result<LoadedStudy> {
     let resolved = dir.join("study.resolved.toml");
     if !dir.is_dir() {
         return Err(Error::input(
@@ -111,6 +111,12 @@ pub fn status(dir: &Path, shards: Option<usize>, cache: &Cache) -> Result<Status
              run stopped before its first job)",
         ));
     }
+    load_source(dir)
+}
+
+/// The status of the results folder `dir` (module docs); `shards`: also count per shard
+/// of that many; `cache`: where to look for the entries the pending jobs need.
+pub fn status(dir: &Path, shards: Option<usize>, cache: &Cache) -> Result<StatusReport> {
     if shards == Some(0) {
         return Err(Error::input(
             "command line",
@@ -118,7 +124,7 @@ pub fn status(dir: &Path, shards: Option<usize>, cache: &Cache) -> Result<Status
             "must be at least 1",
         ));
     }
-    let loaded = load_source(dir)?;
+    let loaded = results_study(dir)?;
     let jobs = study::expand(&loaded)?;
     let rows = rows_of(dir)?;
     let n = shards.unwrap_or(1);
@@ -138,7 +144,7 @@ pub fn status(dir: &Path, shards: Option<usize>, cache: &Cache) -> Result<Status
             None => State::Pending,
         };
         let mut counted = vec![&mut report.all];
-        if let Some(s) = report.shards.get_mut(job.index % n) {
+        if let Some(s) = report.shards.get_mut(super::shard_of(job.index, n) - 1) {
             counted.push(s);
         }
         for c in counted {
