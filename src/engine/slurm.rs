@@ -305,12 +305,16 @@ fn sbatch(sbatch: &Path, args: &[String], script: &str) -> Result<String> {
                 ),
             )
         })?;
-    if let Some(mut stdin) = child.stdin.take() {
-        stdin
-            .write_all(script.as_bytes())
-            .map_err(|e| Error::io(sbatch, e))?;
-    }
+    // An sbatch that exits without reading its script breaks the pipe: its own message
+    // (below) says more than the broken pipe.
+    let written = child
+        .stdin
+        .take()
+        .map_or(Ok(()), |mut stdin| stdin.write_all(script.as_bytes()));
     let output = child.wait_with_output().map_err(|e| Error::io(sbatch, e))?;
+    if let (Err(e), true) = (written, output.status.success()) {
+        return Err(Error::io(sbatch, e));
+    }
     let stdout = String::from_utf8_lossy(&output.stdout);
     let id = stdout.trim().split(';').next().unwrap_or("").to_owned();
     if !output.status.success() || id.is_empty() || !id.bytes().all(|b| b.is_ascii_digit()) {
