@@ -113,9 +113,14 @@ fn ok(out: &Output) -> String {
 /// consolidation writes the tables (as a node killed then would), after its parts.
 fn run_shard(study: &Path, out: &Path, cache: &Path, shard: &str, die_at_consolidation: bool) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_railimpact"));
-    cmd.args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .args(["--shard", shard, "--threads", "1", "--quiet", "--no-plots"])
-        .env("RAILIMPACT_CACHE", cache);
+    cmd.args([
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .args(["--shard", shard, "--threads", "1", "--quiet", "--no-plots"])
+    .env("RAILIMPACT_CACHE", cache);
     if die_at_consolidation {
         cmd.env("RAILIMPACT_FAULT", "enospc@consolidate.tables#1");
     }
@@ -157,7 +162,10 @@ fn status(out: &Path, cache: &Path) -> (Option<i32>, String) {
         &["status", out.to_str().unwrap(), "--shards", "3", "--all"],
         cache,
     );
-    (r.status.code(), String::from_utf8_lossy(&r.stdout).into_owned())
+    (
+        r.status.code(),
+        String::from_utf8_lossy(&r.stdout).into_owned(),
+    )
 }
 
 #[test]
@@ -192,7 +200,10 @@ fn consolidation_after_dead_shards_completes_the_tables() {
         &["consolidate", out.to_str().unwrap(), "--no-plots"],
         &cache,
     ));
-    assert!(text.contains("4 jobs (4 ok, 0 failed), 2 from parts"), "{text}");
+    assert!(
+        text.contains("4 jobs (4 ok, 0 failed), 2 from parts"),
+        "{text}"
+    );
     assert_eq!(parts_of(&out), 0);
     assert_eq!(rows(&out).len(), 4);
     let (code, text) = status(&out, &cache);
@@ -278,7 +289,11 @@ fn slurm_prints_a_submission_script_with_absolute_paths() {
         .unwrap();
     let out = dir.join("results/shards");
     for want in [
-        format!("exec '{}' run '{}'", bin.display(), dir.join("s.toml").display()),
+        format!(
+            "exec '{}' run '{}'",
+            bin.display(),
+            dir.join("s.toml").display()
+        ),
         format!("--out '{}'", out.display()),
         format!("--cache '{}'", dir.join("cache").display()),
         "'--array=1-3'".into(),
@@ -322,7 +337,10 @@ fn slurm_refuses_a_bad_study_or_option_with_exit_2() {
     for (args, option) in [
         (&["--tasks", "0"][..], "--tasks"),
         (&["--tasks", "2", "--time", "2h"][..], "--time"),
-        (&["--tasks", "2", "--cpus-per-task", "0"][..], "--cpus-per-task"),
+        (
+            &["--tasks", "2", "--cpus-per-task", "0"][..],
+            "--cpus-per-task",
+        ),
         (&["--tasks", "2", "--partition", "a b"][..], "--partition"),
         (&["--tasks", "2", "--out", "res%j"][..], "--out"),
     ] {
@@ -370,14 +388,20 @@ fn slurm_submits_the_array_then_the_dependent_job_and_only_unfinished_shards() {
     let array_args = fs::read_to_string(calls.join("41.args")).unwrap();
     let dep_args = fs::read_to_string(calls.join("42.args")).unwrap();
     assert!(array_args.lines().any(|l| l == "--parsable"));
-    assert!(array_args.lines().any(|l| l == "--array=1-3"), "{array_args}");
+    assert!(
+        array_args.lines().any(|l| l == "--array=1-3"),
+        "{array_args}"
+    );
     assert!(
         dep_args.lines().any(|l| l == "--dependency=afterany:41"),
         "{dep_args}"
     );
     let consolidate = fs::read_to_string(calls.join("42.sh")).unwrap();
     assert!(consolidate.contains(" consolidate ") && consolidate.contains("--no-plots"));
-    assert!(out.join("slurm").is_dir(), "the log folder is made before submitting");
+    assert!(
+        out.join("slurm").is_dir(),
+        "the log folder is made before submitting"
+    );
 
     // Shard 2 completed (as by its array task): a resubmission holds shards 1 and 3.
     run_shard(&dir.join("s.toml"), &out, &dir.join("cache"), "2/3", false);
@@ -386,10 +410,17 @@ fn slurm_submits_the_array_then_the_dependent_job_and_only_unfinished_shards() {
     let text = ok(&slurm_cmd(&dir, Path::new("s.toml"), &args, Some(&bin)));
     assert!(text.contains("(tasks 1,3)"), "{text}");
     let array_args = fs::read_to_string(calls.join("41.args")).unwrap();
-    assert!(array_args.lines().any(|l| l == "--array=1,3"), "{array_args}");
+    assert!(
+        array_args.lines().any(|l| l == "--array=1,3"),
+        "{array_args}"
+    );
 
     // A failing sbatch is an error, not a silent success.
-    fs::write(bin.join("sbatch"), "#!/bin/sh\necho 'no partition' >&2\nexit 1\n").unwrap();
+    fs::write(
+        bin.join("sbatch"),
+        "#!/bin/sh\necho 'no partition' >&2\nexit 1\n",
+    )
+    .unwrap();
     let r = slurm_cmd(&dir, Path::new("s.toml"), &args, Some(&bin));
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("no partition"));
@@ -476,7 +507,11 @@ fn a_live_lock_makes_another_process_wait() {
         child.try_wait().unwrap().is_none(),
         "the other process went ahead while the lock was held"
     );
-    assert_eq!(rows(&out).len(), 2, "nothing consolidated under a held lock");
+    assert_eq!(
+        rows(&out).len(),
+        2,
+        "nothing consolidated under a held lock"
+    );
     drop(held);
     let r = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&r.stderr);
@@ -484,4 +519,41 @@ fn a_live_lock_makes_another_process_wait() {
     assert!(err.contains("waiting for the lock"), "{err}");
     assert!(!err.contains("taking over"), "{err}");
     assert_eq!(rows(&out).len(), 4);
+}
+
+#[test]
+fn a_runs_file_without_its_force_file_is_debris_and_a_part_being_written_is_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (out, cache) = folder_with_parts(tmp.path());
+    let parts = out.join(PARTS_DIR);
+    let mut ids: Vec<String> = fs::read_dir(&parts)
+        .unwrap()
+        .filter_map(|e| {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            name.strip_suffix(".runs.parquet").map(str::to_owned)
+        })
+        .collect();
+    ids.sort();
+    let (debris, writing) = (&ids[0], &ids[1]);
+    // What a consolidation leaves when it deletes a part's force file while a second writer
+    // of that job replaces the other two; and a part whose runs file is not yet written.
+    fs::remove_file(parts.join(format!("{debris}.force.parquet"))).unwrap();
+    fs::remove_file(parts.join(format!("{writing}.runs.parquet"))).unwrap();
+    let text = ok(&railimpact(
+        &["consolidate", out.to_str().unwrap(), "--no-plots"],
+        &cache,
+    ));
+    assert!(
+        text.contains(&format!("incomplete parts kept: {writing}")),
+        "{text}"
+    );
+    let left: BTreeSet<String> = fs::read_dir(&parts)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let expected: BTreeSet<String> = ["force", "spectra"]
+        .iter()
+        .map(|t| format!("{writing}.{t}.parquet"))
+        .collect();
+    assert_eq!(left, expected);
 }

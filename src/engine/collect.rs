@@ -18,6 +18,10 @@ pub fn consolidate_results(dir: &Path) -> Result<Option<ConsolidateReport>> {
     let loaded = super::status::results_study(dir)?;
     let jobs = crate::study::expand(&loaded)?;
     let order: Vec<String> = jobs.iter().map(|j| j.id.clone()).collect();
+    // Checked without the lock first, so complete tables need no lock file (nor disk room).
+    if !store::consolidation_needed(dir, &order)? {
+        return Ok(None);
+    }
     let _lock = store::lock_results(dir)?;
     if !store::consolidation_needed(dir, &order)? {
         return Ok(None);

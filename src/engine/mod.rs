@@ -168,7 +168,9 @@ pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result
     let counts = counts?;
 
     let order: Vec<String> = jobs.iter().map(|j| j.id.clone()).collect();
-    let tables_written = {
+    // Checked first without the lock: a finished study run again takes no lock and so
+    // writes nothing (creating the lock file needs room on the disk).
+    let tables_written = store::consolidation_needed(out, &order)? && {
         let _lock = store::lock_results(out)?;
         let needed = store::consolidation_needed(out, &order)?;
         if needed {

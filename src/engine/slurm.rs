@@ -122,8 +122,7 @@ fn check_options(o: &SlurmOptions) -> Result<()> {
     }
     if let Some(p) = &o.partition {
         let ok = !p.is_empty()
-            && p
-                .chars()
+            && p.chars()
                 .all(|c| c.is_ascii_alphanumeric() || "_.,-".contains(c));
         if !ok {
             return Err(usage(
@@ -301,7 +300,9 @@ fn sbatch(sbatch: &Path, args: &[String], script: &str) -> Result<String> {
                 sbatch,
                 std::io::Error::new(
                     e.kind(),
-                    format!("{e} (is this a Slurm login node? without --submit the script is printed)"),
+                    format!(
+                        "{e} (is this a Slurm login node? without --submit the script is printed)"
+                    ),
                 ),
             )
         })?;
@@ -368,7 +369,10 @@ mod tests {
         }
         for bad in ["", "1h", "1:2:3:4", "-1", "1-", "a-1", "1:x", "12 :00"] {
             let e = check_time(bad).unwrap_err();
-            assert!(e.is_input() && e.to_string().contains("--time"), "{bad}: {e}");
+            assert!(
+                e.is_input() && e.to_string().contains("--time"),
+                "{bad}: {e}"
+            );
         }
     }
 

@@ -20,7 +20,9 @@
 //!   the source of truth; [`super::completed_jobs`] reads both), so the folder stays tidy.
 //!   A part whose files cannot be read is kept and reported, and the job's previous
 //!   consolidated rows (if any) are used; an incomplete part abandoned for more than
-//!   [`super::atomic::STALE_TEMP_AGE`] is deleted.
+//!   [`super::atomic::STALE_TEMP_AGE`] is deleted, and so are the files of a part without
+//!   its force file (left when a part was consumed while another writer of the same job
+//!   replaced it: [`super::parts::PartScan::is_debris`]).
 //! - **Concurrency.** An exclusive lock on `<dir>/parts/.lock` ([`lock_results`], an
 //!   `O_EXCL` lock file with owner and heartbeat, safe on NFS: [`crate::io::lock`])
 //!   serialises consolidations of one folder (and the drawing of its figures); parts may
@@ -324,7 +326,7 @@ pub fn consolidate_locked(
     for id in consumed.into_iter().chain(
         incomplete
             .iter()
-            .filter(|id| scan.is_abandoned(id))
+            .filter(|id| scan.is_abandoned(id) || scan.is_debris(id))
             .map(String::as_str),
     ) {
         if remove_part(&scan, id) {
@@ -332,6 +334,7 @@ pub fn consolidate_locked(
         }
     }
     sync_dir(&parts_dir);
+    incomplete.retain(|id| !scan.is_debris(id));
     report.incomplete_parts = incomplete;
     Ok(report)
 }

@@ -120,6 +120,21 @@ impl PartScan {
             .iter()
             .all(|(_, _, mtime)| mtime.elapsed().is_ok_and(|age| age >= STALE_TEMP_AGE))
     }
+
+    /// True when the incomplete part `job_id` has its runs file but no force file: a writer
+    /// renames the runs file (the commit marker) after the force file, so this is not a
+    /// write in progress but what is left of a part consumed (its force file deleted) while
+    /// a second writer of the same job replaced its other files; the job is in the tables.
+    pub(crate) fn is_debris(&self, job_id: &str) -> bool {
+        let files = self.files.get(job_id).map(Vec::as_slice).unwrap_or(&[]);
+        let has = |table: &str| {
+            files.iter().any(|(p, _, _)| {
+                p.file_name()
+                    .is_some_and(|n| n.to_string_lossy().ends_with(&format!(".{table}.parquet")))
+            })
+        };
+        has("runs") && !has("force")
+    }
 }
 
 /// Lists the parts of a results folder, removing stale temporary files, and reads every
