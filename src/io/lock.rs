@@ -28,7 +28,9 @@
 //! - **Take over.** The stale file is renamed to a private name (atomic: of several
 //!   contenders exactly one succeeds), its owner line compared with the one judged stale
 //!   (if a new owner got in meanwhile, the file is put back), then deleted; the taker then
-//!   creates the lock as usual.
+//!   creates the lock as usual. Not excluded: a third process creating the lock between a
+//!   taker's rename and its putting back a new owner's file (a dead owner and three
+//!   contenders within microseconds).
 //! - **Release** (drop): stop the heartbeat and delete the lock file if it is still ours;
 //!   if it was taken over meanwhile (this process stalled for longer than `stale_after`),
 //!   say so on stderr.
