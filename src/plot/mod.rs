@@ -373,7 +373,15 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     let res = data::load(dir)?;
     let plots_dir = dir.join(PLOTS_DIR);
     fs::create_dir_all(&plots_dir).map_err(|e| Error::io(&plots_dir, e))?;
-    let ok: Vec<&RunRow> = res.ok_runs().collect();
+    let all_ok: Vec<&RunRow> = res.ok_runs().collect();
+    // A study with sampled axes: the per-job and per-series figures draw the first draw of
+    // each sampled axis (one series per combination of the other parameters, not one per
+    // draw); the spread figures draw every draw.
+    let ok: Vec<&RunRow> = all_ok
+        .iter()
+        .copied()
+        .filter(|r| spread::first_draw(r))
+        .collect();
     let colors = Colors::of(&ok);
     let mut out = Out {
         dir: plots_dir.clone(),
@@ -381,6 +389,14 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         missing: Vec::new(),
     };
     let mut notes = res.notes.clone();
+    if ok.len() < all_ok.len() {
+        notes.push(format!(
+            "sampled axes: the figures but the spread ones show draw 0 of each sampled axis \
+             ({} of {} ok runs); summary.parquet and the spread figures cover every draw",
+            ok.len(),
+            all_ok.len()
+        ));
+    }
     force_figures(&res, &ok, &colors, &mut out)?;
     sweep_figure(
         &peak_ratio::METRIC,
@@ -421,7 +437,7 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     });
     stages::spectrum_figures(&res, &ok, &colors, lumped_only, &mut out, &mut notes)?;
     stages::noise_speed_figure(&ok, &colors, &mut out)?;
-    stages::spread_figures(&ok, &mut out)?;
+    stages::spread_figures(&all_ok, &mut out)?;
     match &resolved {
         Ok(rs) => {
             let root = opts.cache_root.clone().unwrap_or_else(Cache::default_root);

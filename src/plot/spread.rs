@@ -35,6 +35,13 @@ parameters but speed.";
 /// The lateral shift column of a sampled study.
 const SHIFT: &str = "vehicle_lateral_shift_mm";
 
+/// True when `r` is draw 0 of every sampled axis (or the study has none).
+pub fn first_draw(r: &RunRow) -> bool {
+    r.extra
+        .iter()
+        .all(|(n, v)| !n.ends_with(SAMPLE_SUFFIX) || *v == ExtraValue::Int64(0))
+}
+
 /// True when the runs have a sampled axis.
 pub fn sampled(rows: &[&RunRow]) -> bool {
     rows.iter()

@@ -73,7 +73,8 @@ pub struct ColumnSpec {
     pub description: &'static str,
 }
 
-const fn col(
+/// A [`ColumnSpec`] (also for the tables of other modules, e.g. `summary.rs`).
+pub(crate) const fn col(
     name: &'static str,
     kind: ValueType,
     nullable: bool,

@@ -30,7 +30,7 @@ use arrow_schema::{Field, Schema, SchemaRef};
 
 use super::parts::read_consolidated_runs;
 use super::rows::{ExtraValue, JobStatus, RunRow};
-use super::schema::{ColumnSpec, ValueType};
+use super::schema::{col as spec, ColumnSpec, ValueType};
 use crate::{Error, Result};
 
 /// File name of the summary in a results folder.
@@ -98,22 +98,6 @@ pub const SUMMARY_COLUMNS: &[ColumnSpec] = &[
     spec("p95", ValueType::Float64, true, None, "95th percentile"),
     spec("max", ValueType::Float64, true, None, "maximum"),
 ];
-
-const fn spec(
-    name: &'static str,
-    kind: ValueType,
-    nullable: bool,
-    unit: Option<&'static str>,
-    description: &'static str,
-) -> ColumnSpec {
-    ColumnSpec {
-        name,
-        kind,
-        nullable,
-        unit,
-        description,
-    }
-}
 
 /// The percentile of probability `p` (0–1) of sorted values (module docs); None if empty.
 pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
