@@ -16,7 +16,10 @@ use crate::interaction::{simulate, simulate_with_law, RailForce, RunSummary, Sim
 use crate::pipeline::artifacts::Artifacts;
 use crate::pipeline::JobCrossing;
 use crate::pipeline::JobParams;
-use crate::store::{ExtraColumn, ExtraValue, ForceRows, JobStatus, RunRow, SpectrumRow, ValueType};
+use crate::noise::passby::{self, PassBySource};
+use crate::store::{
+    ExtraColumn, ExtraValue, ForceRows, JobStatus, PassByRows, RunRow, SpectrumRow, ValueType,
+};
 use crate::study::grid::SHORTHANDS;
 use crate::study::ContactModel;
 use crate::study::{swept_column_name, Job, LoadedStudy};
@@ -26,15 +29,20 @@ pub(crate) struct JobOutput {
     pub row: RunRow,
     pub force: ForceRows,
     pub spectra: Vec<SpectrumRow>,
+    /// The train's pass-by (empty without radiation: failed job, lumped track).
+    pub passby: PassByRows,
 }
 
 /// The physics of a finished job.
-struct JobPhysics {
+pub(super) struct JobPhysics {
     summary: RunSummary,
     force: ForceRows,
     spectra: Vec<SpectrumRow>,
     impact_dba: Option<f64>,
     rolling_dba: Option<f64>,
+    passby: PassByRows,
+    /// What the pass-by was built from, and the job's speed (m/s) (FE track only).
+    pub passby_source: Option<(PassBySource, f64)>,
 }
 
 /// Runs `job` with its group's artefacts (or the reason they could not be had); never
@@ -68,6 +76,7 @@ pub(crate) fn run_job(
                 row,
                 force: p.force,
                 spectra: p.spectra,
+                passby: p.passby,
             }
         }
         Err(e) => {
@@ -77,13 +86,15 @@ pub(crate) fn run_job(
                 row,
                 force: ForceRows::default(),
                 spectra: Vec::new(),
+                passby: PassByRows::default(),
             }
         }
     }
 }
 
-/// The physics of one job.
-fn simulate_job(
+/// The physics of one job; its pass-by with the study's `[train]` (the default train when
+/// the study has none) whenever the track radiates.
+pub(super) fn simulate_job(
     loaded: &LoadedStudy,
     job: &Job,
     a: &Artifacts,
@@ -122,17 +133,26 @@ fn simulate_job(
     check_finite(&summary, &result)?;
     let k_h = params.hertz_stiffness_n_per_m;
     let noise = |e: crate::Error| format!("noise: {e}");
-    let (spectra, impact_dba, rolling_dba) = if a.noise.radiates() {
+    let speed = params.motion.speed_m_per_s;
+    let (spectra, impact_dba, rolling_dba, passby_source) = if a.noise.radiates() {
         let impact = a.noise.impact(&result, k_h).map_err(noise)?;
-        let rolling = a
-            .noise
-            .rolling(params.motion.speed_m_per_s)
-            .map_err(noise)?;
+        let rolling = a.noise.rolling(speed).map_err(noise)?;
         let rows = crate::noise::spectra_rows(&impact, Some(&rolling));
-        (rows, Some(impact.overall_dba), Some(rolling.overall_dba))
+        let source = passby::job_source(&a.noise, &result, &impact, &rolling).map_err(noise)?;
+        let dba = (Some(impact.overall_dba), Some(rolling.overall_dba));
+        (rows, dba.0, dba.1, Some((source, speed)))
     } else {
         let e = a.noise.excitation(&result, k_h).map_err(noise)?;
-        (crate::noise::excitation_rows(&e), None, None)
+        (crate::noise::excitation_rows(&e), None, None, None)
+    };
+    let passby = match &passby_source {
+        Some((source, v)) => {
+            let train = f.train.resolve(&origin).map_err(text)?;
+            let pb = passby::pass_by(source, &train, *v, &a.noise.setup)
+                .map_err(|e| format!("pass-by: {e}"))?;
+            passby::passby_rows(&pb)
+        }
+        None => PassByRows::default(),
     };
     if let Some(bad) = spectra.iter().find(|r| !r.level_db.is_finite()) {
         return Err(format!(
@@ -146,6 +166,8 @@ fn simulate_job(
         spectra,
         impact_dba,
         rolling_dba,
+        passby,
+        passby_source,
     })
 }
 

@@ -253,7 +253,13 @@ impl<'a> Scheduler<'a> {
         let _ = crate::fault::point("job.start");
         let mut out = run_job(self.loaded, job, green);
         let _ = crate::fault::point("job.end");
-        let written = store::write_job_part(self.out_dir, &out.row, &out.force, &out.spectra);
+        let written = store::write_job_part_with(
+            self.out_dir,
+            &out.row,
+            &out.force,
+            &out.spectra,
+            &out.passby,
+        );
         let failed = out.row.status == store::JobStatus::Failed || written.is_err();
         if let Err(e) = written {
             out.row.status = store::JobStatus::Failed;

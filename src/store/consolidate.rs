@@ -1,5 +1,7 @@
 //! Consolidation: merges the per-job parts (and the rows of earlier consolidated tables
-//! that have no part) into `runs.parquet`, `force.parquet` and `spectra.parquet`.
+//! that have no part) into `runs.parquet` and the data tables `force.parquet`,
+//! `spectra.parquet`, `passby.parquet` and `passby_history.parquet` (one row group per job
+//! that has rows).
 //!
 //! - **Order.** Jobs follow the given study order; jobs not in it come after, sorted by
 //!   id. Extra columns: the study's, in its order, then any others found, sorted by name.
@@ -7,13 +9,13 @@
 //!   order in which parts were written, and the writer sets no timestamp: the same inputs
 //!   give byte-identical files (consolidating again from the tables alone gives the same
 //!   bytes too).
-//! - **Bounded memory.** The force and spectra tables are streamed job by job: each job's
+//! - **Bounded memory.** The data tables are streamed job by job: each job's
 //!   rows are read (from its part, or from its row groups in the previous table), written
-//!   as one row group, and dropped, so at most one job's force and spectra rows are held.
+//!   as one row group, and dropped, so at most one job's data rows are held.
 //!   Only the runs rows (a few hundred bytes per job) and one row-group index per job are
 //!   kept for the whole study.
-//! - **Crash safety.** All three tables are written to temporary names, fsynced, and
-//!   renamed force, spectra, then runs; the parts are deleted only after that. Each new
+//! - **Crash safety.** All tables are written to temporary names, fsynced, and
+//!   renamed force, spectra, passby, passby_history, then runs; the parts are deleted only after that. Each new
 //!   table holds every job of the old one, and parts win over tables, so a crash at any
 //!   point leaves a folder from which the next consolidation gives the same result.
 //! - **Parts are deleted** after a successful consolidation (the consolidated tables are
@@ -28,7 +30,7 @@
 
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use arrow_array::RecordBatch;
 use arrow_schema::SchemaRef;
@@ -36,11 +38,25 @@ use arrow_schema::SchemaRef;
 use super::encode::runs_batch;
 use super::parquet_io::{read, row_group_jobs, StreamWriter};
 use super::parts::{
-    part_path, read_consolidated_runs, remove_part, scan_parts, FORCE_FILE, PARTS_DIR, RUNS_FILE,
-    SPECTRA_FILE,
+    part_path, read_consolidated_runs, remove_part, scan_parts, DATA_TABLES, FORCE_FILE,
+    PARTS_DIR, RUNS_FILE, SPECTRA_FILE,
 };
+use super::passby::{passby_history_schema, passby_schema, PASSBY_FILE, PASSBY_HISTORY_FILE};
 use super::rows::{JobStatus, RunRow};
 use super::schema::{force_schema, runs_schema, spectra_schema, ExtraColumn, ValueType};
+
+/// The consolidated files of [`DATA_TABLES`], in that order.
+const DATA_FILES: [&str; 4] = [FORCE_FILE, SPECTRA_FILE, PASSBY_FILE, PASSBY_HISTORY_FILE];
+
+/// The schemas of [`DATA_TABLES`], in that order.
+fn data_schemas() -> [SchemaRef; 4] {
+    [
+        force_schema(),
+        spectra_schema(),
+        passby_schema(),
+        passby_history_schema(),
+    ]
+}
 use crate::io::atomic::{remove_stale_temps, sync_dir, FileLock};
 use crate::{Error, Result};
 
@@ -64,6 +80,9 @@ pub struct ConsolidateReport {
     pub unordered_jobs: usize,
     pub force_rows: u64,
     pub spectra_rows: u64,
+    /// Rows of `passby.parquet` and `passby_history.parquet`.
+    pub passby_rows: u64,
+    pub passby_history_rows: u64,
     /// Parts that were missing a file or unreadable (kept unless abandoned), sorted.
     pub incomplete_parts: Vec<String>,
     /// Parts deleted after the tables were written (consumed or abandoned).
@@ -89,16 +108,16 @@ fn row_group_index(path: &Path) -> Result<HashMap<String, Vec<usize>>> {
     Ok(index)
 }
 
-/// A job's force and spectra rows, from its part or from the previous tables.
+/// A job's rows of each data table, from its part or from the previous tables.
 fn load_job(
     dir: &Path,
     id: &str,
     source: &Source,
     old: &[(&Path, &HashMap<String, Vec<usize>>)],
-    schemas: &[SchemaRef; 2],
-) -> Result<[Vec<RecordBatch>; 2]> {
-    let mut out: [Vec<RecordBatch>; 2] = Default::default();
-    for (k, table) in ["force", "spectra"].iter().enumerate() {
+    schemas: &[SchemaRef; 4],
+) -> Result<[Vec<RecordBatch>; 4]> {
+    let mut out: [Vec<RecordBatch>; 4] = Default::default();
+    for (k, table) in DATA_TABLES.iter().enumerate() {
         out[k] = match source {
             Source::Part => read(&part_path(dir, id, table), None, &schemas[k])?,
             Source::Existing => match old[k].1.get(id) {
@@ -167,8 +186,8 @@ pub fn lock_results(dir: &Path) -> Result<FileLock> {
 /// finished study that is run again skips consolidation, so it writes nothing (and
 /// succeeds on a full disk).
 pub fn consolidation_needed(dir: &Path, job_order: &[String]) -> Result<bool> {
-    if [RUNS_FILE, FORCE_FILE, SPECTRA_FILE]
-        .iter()
+    if std::iter::once(&RUNS_FILE)
+        .chain(DATA_FILES.iter())
         .any(|f| !dir.join(f).is_file())
     {
         return Ok(true);
@@ -228,15 +247,16 @@ pub fn consolidate_locked(
         .into_iter()
         .map(|r| (r.job_id.clone(), r))
         .collect();
-    let (force_path, spectra_path) = (dir.join(FORCE_FILE), dir.join(SPECTRA_FILE));
-    let (force_index, spectra_index) = (
-        row_group_index(&force_path)?,
-        row_group_index(&spectra_path)?,
-    );
-    let old = [
-        (force_path.as_path(), &force_index),
-        (spectra_path.as_path(), &spectra_index),
-    ];
+    let paths = DATA_FILES.map(|f| dir.join(f));
+    let indices = paths
+        .iter()
+        .map(|p| row_group_index(p))
+        .collect::<Result<Vec<_>>>()?;
+    let old: Vec<(&Path, &HashMap<String, Vec<usize>>)> = paths
+        .iter()
+        .map(PathBuf::as_path)
+        .zip(indices.iter())
+        .collect();
 
     // Final order: study order first (deduplicated), then the rest sorted by id.
     let position = study_positions(job_order);
@@ -255,9 +275,12 @@ pub fn consolidate_locked(
         .filter(|id| !position.contains_key(id.as_str()))
         .count();
 
-    let schemas = [force_schema(), spectra_schema()];
-    let mut force_w = StreamWriter::create(&force_path, schemas[0].clone())?;
-    let mut spectra_w = StreamWriter::create(&spectra_path, schemas[1].clone())?;
+    let schemas = data_schemas();
+    let mut writers = paths
+        .iter()
+        .zip(&schemas)
+        .map(|(p, s)| StreamWriter::create(p, s.clone()))
+        .collect::<Result<Vec<_>>>()?;
     let mut rows: Vec<RunRow> = Vec::with_capacity(ids.len());
     let mut consumed: Vec<&str> = Vec::new();
     let mut incomplete: Vec<String> = scan.incomplete.clone();
@@ -282,18 +305,20 @@ pub fn consolidate_locked(
                     (row, data)
                 }
             };
-        let [force, spectra] = data;
-        for b in &force {
-            report.force_rows += b.num_rows() as u64;
-            force_w.write(b)?;
+        for (k, (batches, w)) in data.iter().zip(writers.iter_mut()).enumerate() {
+            let counter = match k {
+                0 => &mut report.force_rows,
+                1 => &mut report.spectra_rows,
+                2 => &mut report.passby_rows,
+                _ => &mut report.passby_history_rows,
+            };
+            for b in batches {
+                *counter += b.num_rows() as u64;
+                w.write(b)?;
+            }
+            w.end_row_group()?;
         }
-        force_w.end_row_group()?;
-        for b in &spectra {
-            report.spectra_rows += b.num_rows() as u64;
-            spectra_w.write(b)?;
-        }
-        spectra_w.end_row_group()?;
-        crate::fault::point("consolidate.tables").map_err(|e| Error::io(&force_path, e))?;
+        crate::fault::point("consolidate.tables").map_err(|e| Error::io(&paths[0], e))?;
         match row.status {
             JobStatus::Ok => report.ok += 1,
             JobStatus::Failed => report.failed += 1,
@@ -306,7 +331,11 @@ pub fn consolidate_locked(
     for chunk in rows.chunks(RUNS_CHUNK) {
         runs_w.write(&runs_batch(chunk, &extra)?)?;
     }
-    let pending = [force_w.finish()?, spectra_w.finish()?, runs_w.finish()?];
+    let mut pending = writers
+        .into_iter()
+        .map(StreamWriter::finish)
+        .collect::<Result<Vec<_>>>()?;
+    pending.push(runs_w.finish()?);
     for (k, p) in pending.into_iter().enumerate() {
         if k == 1 {
             crate::fault::point("consolidate.commit").map_err(|e| Error::io(dir, e))?;

@@ -14,24 +14,24 @@ use super::schema::{is_fixed_runs_column, ValueType};
 use crate::{Error, Result};
 
 /// Column `name` of `b`, or an error naming it.
-fn column<'a>(b: &'a RecordBatch, name: &str) -> Result<&'a ArrayRef> {
+pub(crate) fn column<'a>(b: &'a RecordBatch, name: &str) -> Result<&'a ArrayRef> {
     b.column_by_name(name)
         .ok_or_else(|| store_err(format!("missing column {name}")))
 }
 
-fn f64s<'a>(b: &'a RecordBatch, name: &str) -> Result<&'a Float64Array> {
+pub(crate) fn f64s<'a>(b: &'a RecordBatch, name: &str) -> Result<&'a Float64Array> {
     column(b, name)?
         .as_primitive_opt::<Float64Type>()
         .ok_or_else(|| store_err(format!("column {name} is not float64")))
 }
 
-fn strs<'a>(b: &'a RecordBatch, name: &str) -> Result<&'a StringArray> {
+pub(crate) fn strs<'a>(b: &'a RecordBatch, name: &str) -> Result<&'a StringArray> {
     column(b, name)?
         .as_string_opt::<i32>()
         .ok_or_else(|| store_err(format!("column {name} is not utf8")))
 }
 
-fn opt_f64(a: &Float64Array, i: usize) -> Option<f64> {
+pub(crate) fn opt_f64(a: &Float64Array, i: usize) -> Option<f64> {
     a.is_valid(i).then(|| a.value(i))
 }
 

@@ -4,9 +4,10 @@
 //! docs/architecture.md, "Result tables"; `schemas/results.md` documents them with units):
 //!
 //! - `runs.parquet` (one row per job), `force.parquet` (time histories, one row group per
-//!   job), `spectra.parquet` (one-third octave spectra, one row group per job);
+//!   job), `spectra.parquet` (one-third octave spectra, one row group per job),
+//!   `passby.parquet` and `passby_history.parquet` (the train's pass-by: [`passby`]);
 //! - `manifest.json` ([`write_manifest`]) and `study.resolved.toml` ([`write_text_atomic`]);
-//! - while a study runs, `parts/`: each completed job as three small Parquet files
+//! - while a study runs, `parts/`: each completed job as five small Parquet files
 //!   ([`write_job_part`]), the journal that makes an interrupted run resumable
 //!   ([`completed_jobs`]); [`consolidate()`] merges them into the three tables and deletes them.
 //!
@@ -30,6 +31,7 @@ pub mod export;
 pub mod manifest;
 pub mod parquet_io;
 pub mod parts;
+pub mod passby;
 pub mod rows;
 pub mod schema;
 
@@ -40,9 +42,10 @@ pub use consolidate::{
 pub use export::{write_csv, write_table, Column};
 pub use manifest::{rfc3339_utc, write_manifest, CacheCounts, JobCounts, Manifest};
 pub use parts::{
-    completed_jobs, scan_parts, write_job_part, PartScan, FORCE_FILE, PARTS_DIR, RUNS_FILE,
+    completed_jobs, scan_parts, write_job_part, write_job_part_with, PartScan, FORCE_FILE, PARTS_DIR, RUNS_FILE,
     SPECTRA_FILE,
 };
+pub use passby::{PassByHistory, PassByRow, PassByRows, PASSBY_FILE, PASSBY_HISTORY_FILE};
 pub use rows::{ExtraValue, ForceRows, JobStatus, RunRow, SpectrumRow};
 pub use schema::{
     force_schema, results_schema_json, runs_schema, spectra_schema, ColumnSpec, ExtraColumn,

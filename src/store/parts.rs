@@ -1,14 +1,15 @@
 //! Per-job parts: the crash-safe journal of a running study.
 //!
-//! Each completed job is written at once as three small Parquet files in `<dir>/parts/`:
-//! `<job_id>.force.parquet`, `<job_id>.spectra.parquet` and, last, `<job_id>.runs.parquet`
-//! (one row). Each is written to a temporary name, fsynced and renamed, and the folder is
+//! Each completed job is written at once as five small Parquet files in `<dir>/parts/`:
+//! `<job_id>.force.parquet`, `<job_id>.spectra.parquet`, `<job_id>.passby.parquet`,
+//! `<job_id>.passby_history.parquet` and, last, `<job_id>.runs.parquet` (one row). Each is written to a temporary name, fsynced and renamed, and the folder is
 //! fsynced between the data files and the runs file. The runs file is the commit marker: a
-//! job counts as complete only when all three files are there and readable, so a SIGKILL
+//! job counts as complete only when all five files are there and readable, so a SIGKILL
 //! at any moment loses no completed job and leaves no half-written visible file (at worst
 //! hidden temporary files, or data files without their runs file: an *incomplete* part,
-//! which is re-run). Rewriting a job first removes its runs file, so an old status never
-//! pairs with new data. Failed jobs have an empty force file (and usually empty spectra).
+//! which is re-run; so is a part of an older version with only the first three files).
+//! Rewriting a job first removes its runs file, so an old status never pairs with new data.
+//! Failed jobs have an empty force file (and usually empty spectra and pass-by files).
 //!
 //! [`completed_jobs`] merges the complete parts with the consolidated `runs.parquet`
 //! (parts win: they are newer); see [`super::consolidate()`] for what happens to parts after.
@@ -24,6 +25,7 @@ pub(crate) type OpenedFile = (PathBuf, u64, SystemTime);
 
 use super::decode::runs_from_batch;
 use super::encode::{force_batch, runs_batch, spectra_batch};
+use super::passby::{passby_batch, passby_history_batch, PassByRows};
 use super::parquet_io::{open, open_file, read, read_from, StreamWriter};
 use super::rows::{ForceRows, JobStatus, RunRow, SpectrumRow};
 use crate::io::atomic::{remove_stale_temps, sync_dir, STALE_TEMP_AGE};
@@ -38,8 +40,10 @@ pub const FORCE_FILE: &str = "force.parquet";
 /// File of the consolidated spectra table inside a results folder.
 pub const SPECTRA_FILE: &str = "spectra.parquet";
 
-/// The three tables of a part, in write order (runs last: the commit marker).
-const TABLES: [&str; 3] = ["force", "spectra", "runs"];
+/// The tables of a part, in write order (runs last: the commit marker).
+const TABLES: [&str; 5] = ["force", "spectra", "passby", "passby_history", "runs"];
+/// The data tables of a part (all but runs), in the order [`super::consolidate()`] merges them.
+pub(crate) const DATA_TABLES: [&str; 4] = ["force", "spectra", "passby", "passby_history"];
 
 /// `<dir>/parts/<job_id>.<table>.parquet`.
 pub fn part_path(dir: &Path, job_id: &str, table: &str) -> PathBuf {
@@ -61,18 +65,32 @@ fn check_job_id(job_id: &str) -> Result<()> {
     }
 }
 
-/// Writes the results of one completed (ok or failed) job as a part; see the module docs.
-/// Safe to call from several threads and processes at once for different jobs.
+/// Writes the results of one completed (ok or failed) job without a pass-by as a part
+/// ([`write_job_part_with`] with no pass-by rows).
 pub fn write_job_part(
     dir: &Path,
     row: &RunRow,
     force: &ForceRows,
     spectra: &[SpectrumRow],
 ) -> Result<()> {
+    write_job_part_with(dir, row, force, spectra, &PassByRows::default())
+}
+
+/// Writes the results of one completed (ok or failed) job as a part; see the module docs.
+/// Safe to call from several threads and processes at once for different jobs.
+pub fn write_job_part_with(
+    dir: &Path,
+    row: &RunRow,
+    force: &ForceRows,
+    spectra: &[SpectrumRow],
+    passby: &PassByRows,
+) -> Result<()> {
     check_job_id(&row.job_id)?;
     let batches = [
         force_batch(&row.job_id, force)?,
         spectra_batch(&row.job_id, spectra)?,
+        passby_batch(&row.job_id, &passby.events)?,
+        passby_history_batch(&row.job_id, &passby.history)?,
         runs_batch(std::slice::from_ref(row), &row.extra_columns())?,
     ];
     let parts = dir.join(PARTS_DIR);
@@ -167,7 +185,7 @@ pub fn scan_parts(dir: &Path) -> Result<PartScan> {
     Ok(scan)
 }
 
-/// The runs row of part `id` if all three files are present and readable, with the
+/// The runs row of part `id` if all its files are present and readable, with the
 /// files exactly as read (inode and modification time of the opened files, not of a
 /// listing made earlier: another writer may replace a part between the two, and the
 /// files recorded are the ones [`remove_part`] may delete once consolidated).
@@ -181,7 +199,7 @@ fn read_complete_part(dir: &Path, id: &str) -> Option<(RunRow, Vec<OpenedFile>)>
         files.push((path.clone(), meta.ino(), mtime));
         open_file(file, &path).ok().map(|b| (b, path))
     };
-    for table in ["force", "spectra"] {
+    for table in DATA_TABLES {
         opened(table)?;
     }
     let (builder, path) = opened("runs")?;

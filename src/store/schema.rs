@@ -73,7 +73,7 @@ pub struct ColumnSpec {
     pub description: &'static str,
 }
 
-const fn col(
+pub(crate) const fn col(
     name: &'static str,
     kind: ValueType,
     nullable: bool,
@@ -287,7 +287,7 @@ pub const SPECTRA_COLUMNS: &[ColumnSpec] = &[
 /// underscores: `crate::study::swept_column_name`) and value type.
 pub type ExtraColumn = (String, ValueType);
 
-fn field(spec: &ColumnSpec) -> Field {
+pub(crate) fn field(spec: &ColumnSpec) -> Field {
     let mut meta = BTreeMap::new();
     if let Some(unit) = spec.unit {
         meta.insert("unit".to_string(), unit.to_string());
@@ -296,7 +296,7 @@ fn field(spec: &ColumnSpec) -> Field {
     Field::new(spec.name, spec.kind.arrow(), spec.nullable).with_metadata(meta)
 }
 
-fn schema_of(specs: &[ColumnSpec]) -> SchemaRef {
+pub(crate) fn schema_of(specs: &[ColumnSpec]) -> SchemaRef {
     Arc::new(Schema::new(specs.iter().map(field).collect::<Vec<_>>()))
 }
 
@@ -326,7 +326,7 @@ pub fn is_fixed_runs_column(name: &str) -> bool {
     RUNS_COLUMNS.iter().any(|c| c.name == name)
 }
 
-fn columns_json(specs: &[ColumnSpec]) -> serde_json::Value {
+pub(crate) fn columns_json(specs: &[ColumnSpec]) -> serde_json::Value {
     serde_json::Value::Array(
         specs
             .iter()
@@ -373,6 +373,16 @@ pub fn results_schema_json() -> serde_json::Value {
                 "description":
                     "one row per job, quantity and one-third octave band; one row group per job",
                 "columns": columns_json(SPECTRA_COLUMNS),
+            },
+            "passby.parquet": {
+                "description": "per job with a pass-by: one row per impact and one for the \
+                    whole pass-by (impact_index null); one row group per job",
+                "columns": columns_json(super::passby::PASSBY_COLUMNS),
+            },
+            "passby_history.parquet": {
+                "description": "per job with a pass-by: L_AF(t) every 10 ms; one row group \
+                    per job",
+                "columns": columns_json(super::passby::PASSBY_HISTORY_COLUMNS),
             },
         },
     })

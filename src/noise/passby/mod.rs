@@ -38,10 +38,12 @@
 pub mod envelope;
 pub mod history;
 pub mod impulsive;
+pub mod rows;
 pub mod weighting;
 
 pub use envelope::{band_envelopes, peak_index, BandEnvelope};
 pub use impulsive::Impulsiveness;
+pub use rows::passby_rows;
 
 use crate::noise::impact::ImpactNoise;
 use crate::noise::propagation::P_REF;
