@@ -10,7 +10,10 @@ use railimpact::cache::Cache;
 use railimpact::engine::{available_threads, run_study, RunOptions, RunReport};
 use railimpact::store::decode::{force_from_batch, runs_from_batch};
 use railimpact::store::parquet_io::{open, read, row_group_jobs};
-use railimpact::store::{ExtraValue, ForceRows, JobStatus, RunRow, FORCE_FILE, RUNS_FILE};
+use railimpact::store::{
+    ExtraValue, ForceRows, JobStatus, PassByRow, RunRow, FORCE_FILE, PASSBY_FILE,
+    PASSBY_HISTORY_FILE, RUNS_FILE,
+};
 use railimpact::study::{expand, load_study, parse_study_str, LoadedStudy};
 mod common;
 use common::manifest;
@@ -427,8 +430,38 @@ green_energy_tolerance = 1e-3
         fs::read(a.join(FORCE_FILE)).unwrap(),
         fs::read(b.join(FORCE_FILE)).unwrap()
     );
-    assert_eq!(timeless(runs(&a)), timeless(rows));
+    assert_eq!(timeless(runs(&a)), timeless(rows.clone()));
     assert_eq!(timeless(runs(&b)), timeless(runs(&a)));
+    // The default train's pass-by: 10 impacts and the pass-by row per job, the same bytes
+    // whatever the thread count.
+    for f in [PASSBY_FILE, PASSBY_HISTORY_FILE] {
+        assert_eq!(fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap(), "{f}");
+    }
+    let schema = railimpact::store::passby::passby_schema();
+    let events: Vec<(String, PassByRow)> = read(&a.join(PASSBY_FILE), None, &schema)
+        .unwrap()
+        .iter()
+        .flat_map(|b| railimpact::store::passby::passby_from_batch(b).unwrap())
+        .collect();
+    assert_eq!(events.len(), 2 * 11);
+    for row in &rows {
+        let mine: Vec<&PassByRow> = events
+            .iter()
+            .filter(|(id, _)| *id == row.job_id)
+            .map(|(_, e)| e)
+            .collect();
+        let (train, impacts) = mine.split_last().unwrap();
+        assert_eq!(train.impact_index, None);
+        assert_eq!(
+            impacts.iter().map(|e| e.impact_index).collect::<Vec<_>>(),
+            (0..10).map(Some).collect::<Vec<_>>()
+        );
+        let loudest = impacts.iter().map(|e| e.laf_max_dba).fold(f64::MIN, f64::max);
+        assert!(train.laf_max_dba >= loudest - 1e-9, "{train:?}");
+        // Each impact's L_AE is the job's impact level over 0.125 s: + 10 lg 0.125.
+        let want = row.impact_noise_dba.unwrap() + 10.0 * 0.125f64.log10();
+        assert!(impacts.iter().all(|e| (e.sel_dba - want).abs() < 1e-6), "{want}");
+    }
 }
 
 #[test]

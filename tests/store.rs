@@ -14,6 +14,11 @@ use arrow_array::types::Float64Type;
 use arrow_array::Array;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use railimpact::store::decode::{force_from_batch, runs_from_batch, spectra_from_batch};
+use railimpact::store::parquet_io::row_group_jobs;
+use railimpact::store::passby::{
+    passby_from_batch, passby_history_from_batch, passby_history_schema, passby_schema,
+    PASSBY_COLUMNS, PASSBY_HISTORY_COLUMNS,
+};
 use railimpact::store::schema::{FORCE_COLUMNS, RUNS_COLUMNS, SPECTRA_COLUMNS};
 use railimpact::store::*;
 use serde_json::{json, Value};
@@ -121,10 +126,66 @@ fn job(k: usize) -> (RunRow, ForceRows, Vec<SpectrumRow>) {
     (row, f, spectra)
 }
 
+/// The pass-by rows of job `k`: none for the failed job 2 and for job 3 (a lumped track),
+/// 2 + k impacts and the pass-by row otherwise; its history of 5 + k values, silent impacts
+/// first (null).
+fn passby(k: usize) -> PassByRows {
+    if k >= 2 {
+        return PassByRows::default();
+    }
+    let n = 2 + k;
+    let mut events: Vec<PassByRow> = (0..n)
+        .map(|i| PassByRow {
+            impact_index: Some(i as i64),
+            time_s: Some(0.125 * i as f64),
+            max_time_s: 0.125 * i as f64 + 0.001,
+            laf_max_dba: 90.5 + i as f64,
+            sel_dba: 80.25 - k as f64,
+            rolling_laf_dba: Some(71.0 + 0.1 * i as f64),
+            prominence_db: Some(19.5 + 0.9 * i as f64),
+            onset_rate_db_per_s: Some(1.5e4),
+            level_difference_db: Some(if i == 0 { 0.0 } else { 18.0 }),
+            predicted_prominence: (i != 0).then_some(15.0),
+            impulsiveness_db: if i == 0 { 0.0 } else { 18.0 },
+            laeq_dba: None,
+            pass_time_s: None,
+            rolling_sel_dba: None,
+            impacts_sel_dba: None,
+        })
+        .collect();
+    events.push(PassByRow {
+        impact_index: None,
+        time_s: None,
+        max_time_s: 0.251,
+        laf_max_dba: 92.5,
+        sel_dba: 85.0,
+        rolling_laf_dba: Some(72.0),
+        prominence_db: None,
+        onset_rate_db_per_s: None,
+        level_difference_db: None,
+        predicted_prominence: Some(15.0),
+        impulsiveness_db: 18.0,
+        laeq_dba: Some(83.0),
+        pass_time_s: Some(2.7),
+        rolling_sel_dba: Some(78.0),
+        impacts_sel_dba: Some(84.0),
+    });
+    let m = 5 + k;
+    PassByRows {
+        events,
+        history: PassByHistory {
+            time_s: (0..m).map(|i| -1.0 + 0.01 * (i + 1) as f64).collect(),
+            laf_dba: (0..m).map(|i| Some(70.0 + i as f64)).collect(),
+            laf_rolling_dba: (0..m).map(|i| Some(70.0 + 0.5 * i as f64)).collect(),
+            laf_impact_dba: (0..m).map(|i| (i > 1).then_some(60.0 + i as f64)).collect(),
+        },
+    }
+}
+
 fn write_jobs(dir: &Path, ks: &[usize]) {
     for &k in ks {
         let (r, f, s) = job(k);
-        write_job_part(dir, &r, &f, &s).unwrap();
+        write_job_part_with(dir, &r, &f, &s, &passby(k)).unwrap();
     }
 }
 
@@ -142,8 +203,15 @@ fn read_all(path: &Path) -> Vec<arrow_array::RecordBatch> {
         .collect()
 }
 
-fn bytes(dir: &Path) -> [Vec<u8>; 3] {
-    [RUNS_FILE, FORCE_FILE, SPECTRA_FILE].map(|f| fs::read(dir.join(f)).unwrap())
+fn bytes(dir: &Path) -> [Vec<u8>; 5] {
+    [
+        RUNS_FILE,
+        FORCE_FILE,
+        SPECTRA_FILE,
+        PASSBY_FILE,
+        PASSBY_HISTORY_FILE,
+    ]
+    .map(|f| fs::read(dir.join(f)).unwrap())
 }
 
 #[test]
@@ -235,6 +303,49 @@ fn round_trip_through_parts_and_consolidation() {
     let want: Vec<SpectrumRow> = (0..4).flat_map(|k| job(k).2).collect();
     assert_eq!(spectra, want);
 
+    // The pass-by tables: jobs 0 and 1 only, one row group each, in study order.
+    let events: Vec<(String, PassByRow)> = read_all(&dir.path().join(PASSBY_FILE))
+        .iter()
+        .flat_map(|b| passby_from_batch(b).unwrap())
+        .collect();
+    let want: Vec<(String, PassByRow)> = (0..4)
+        .flat_map(|k| {
+            passby(k)
+                .events
+                .into_iter()
+                .map(move |e| (ORDER[k].to_string(), e))
+        })
+        .collect();
+    assert_eq!(events, want);
+    assert_eq!(report.passby_rows, 7);
+    let history: Vec<PassByHistory> = read_all(&dir.path().join(PASSBY_HISTORY_FILE))
+        .iter()
+        .map(|b| passby_history_from_batch(b).unwrap())
+        .collect();
+    let mut got = PassByHistory::default();
+    for h in history {
+        got.time_s.extend(h.time_s);
+        got.laf_dba.extend(h.laf_dba);
+        got.laf_rolling_dba.extend(h.laf_rolling_dba);
+        got.laf_impact_dba.extend(h.laf_impact_dba);
+    }
+    let mut want = PassByHistory::default();
+    for k in 0..4 {
+        let h = passby(k).history;
+        want.time_s.extend(h.time_s);
+        want.laf_dba.extend(h.laf_dba);
+        want.laf_rolling_dba.extend(h.laf_rolling_dba);
+        want.laf_impact_dba.extend(h.laf_impact_dba);
+    }
+    assert_eq!(got, want);
+    for file in [PASSBY_FILE, PASSBY_HISTORY_FILE] {
+        assert_eq!(
+            row_group_jobs(&dir.path().join(file)).unwrap(),
+            [ORDER[0], ORDER[1]],
+            "{file}"
+        );
+    }
+
     let done = completed_jobs(dir.path()).unwrap();
     assert_eq!(
         done.len(),
@@ -253,6 +364,8 @@ fn empty_study_still_has_the_schemas() {
         (RUNS_FILE, RUNS_COLUMNS.len() + 2),
         (FORCE_FILE, 8),
         (SPECTRA_FILE, 5),
+        (PASSBY_FILE, PASSBY_COLUMNS.len()),
+        (PASSBY_HISTORY_FILE, 5),
     ] {
         let b = ParquetRecordBatchReaderBuilder::try_new(
             fs::File::open(dir.path().join(file)).unwrap(),
@@ -572,6 +685,8 @@ fn committed_results_schema_matches_the_arrow_schemas() {
         ("runs.parquet", runs_schema(&[])),
         ("force.parquet", force_schema()),
         ("spectra.parquet", spectra_schema()),
+        ("passby.parquet", passby_schema()),
+        ("passby_history.parquet", passby_history_schema()),
     ];
     for (table, schema) in tables {
         let cols = file["tables"][table]["columns"].as_array().unwrap();
@@ -620,6 +735,8 @@ fn results_md_documents_every_column() {
         ("runs.parquet", RUNS_COLUMNS),
         ("force.parquet", FORCE_COLUMNS),
         ("spectra.parquet", SPECTRA_COLUMNS),
+        ("passby.parquet", PASSBY_COLUMNS),
+        ("passby_history.parquet", PASSBY_HISTORY_COLUMNS),
     ] {
         for c in specs {
             let cells = rows
@@ -722,7 +839,36 @@ fn expected_json(extra: &[ExtraColumn]) -> Value {
         .iter()
         .map(|(n, t)| json!({"name": n, "type": t.as_str()}))
         .collect();
+    let passby_rows: Vec<Value> = (0..4)
+        .flat_map(|k| {
+            passby(k).events.into_iter().map(move |e| {
+                json!({"job_id": ORDER[k], "impact_index": e.impact_index, "time_s": e.time_s,
+                       "max_time_s": e.max_time_s, "laf_max_dba": e.laf_max_dba,
+                       "sel_dba": e.sel_dba, "rolling_laf_dba": e.rolling_laf_dba,
+                       "prominence_db": e.prominence_db,
+                       "onset_rate_db_per_s": e.onset_rate_db_per_s,
+                       "level_difference_db": e.level_difference_db,
+                       "predicted_prominence": e.predicted_prominence,
+                       "impulsiveness_db": e.impulsiveness_db, "laeq_dba": e.laeq_dba,
+                       "pass_time_s": e.pass_time_s, "rolling_sel_dba": e.rolling_sel_dba,
+                       "impacts_sel_dba": e.impacts_sel_dba})
+            })
+        })
+        .collect();
+    let history: Vec<Value> = (0..4)
+        .flat_map(|k| {
+            let h = passby(k).history;
+            (0..h.len())
+                .map(|i| {
+                    json!({"job_id": ORDER[k], "time_s": h.time_s[i], "laf_dba": h.laf_dba[i],
+                           "laf_rolling_dba": h.laf_rolling_dba[i],
+                           "laf_impact_dba": h.laf_impact_dba[i]})
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
     json!({"runs": runs, "force": force, "spectra": spectra, "extra_columns": extra_columns,
+           "passby": passby_rows, "passby_history": history,
            "manifest": {"study": "readback", "start_time": "2009-02-13T23:31:30Z",
                         "jobs": {"total": 4, "ok": 3, "failed": 1, "cached": 0}}})
 }

@@ -39,7 +39,7 @@ SCHEMA_FILE = os.environ.get(
     "RAILIMPACT_RESULTS_SCHEMA", Path(__file__).parents[2] / "schemas/results.schema.json"
 )
 SCHEMA = json.loads(Path(SCHEMA_FILE).read_text())
-TABLES = ["runs", "force", "spectra"]
+TABLES = ["runs", "force", "spectra", "passby", "passby_history"]
 
 ARROW = {"utf8": pa.string(), "float64": pa.float64(), "bool": pa.bool_(), "int64": pa.int64()}
 POLARS = {"utf8": pl.String, "float64": pl.Float64, "bool": pl.Boolean, "int64": pl.Int64}
@@ -91,6 +91,33 @@ def test_force_has_one_row_group_per_ok_job():
     for i, job in enumerate(ok):
         stats = meta.row_group(i).column(0).statistics
         assert stats.min == stats.max == job
+
+
+@pytest.mark.parametrize("table", ["passby", "passby_history"])
+def test_passby_tables_have_one_row_group_per_job_with_a_pass_by(table):
+    meta = pq.ParquetFile(path(table)).metadata
+    jobs = list(dict.fromkeys(r["job_id"] for r in EXPECTED[table]))
+    assert meta.num_row_groups == len(jobs)
+    for i, job in enumerate(jobs):
+        stats = meta.row_group(i).column(0).statistics
+        assert stats.min == stats.max == job
+
+
+def test_duckdb_passby_row_is_the_maximum_of_its_impacts(in_results):
+    rows = duckdb.sql(
+        """
+        SELECT t.job_id, t.laf_max_dba, max(i.laf_max_dba), count(i.impact_index)
+        FROM 'passby.parquet' t JOIN 'passby.parquet' i USING (job_id)
+        WHERE t.impact_index IS NULL AND i.impact_index IS NOT NULL
+        GROUP BY ALL ORDER BY t.job_id
+        """
+    ).fetchall()
+    want = EXPECTED["passby"]
+    jobs = sorted({r["job_id"] for r in want})
+    assert [r[0] for r in rows] == jobs
+    for job, total, impacts_max, n in rows:
+        assert total >= impacts_max
+        assert n == sum(1 for r in want if r["job_id"] == job and r["impact_index"] is not None)
 
 
 @pytest.mark.parametrize("table", TABLES)
