@@ -302,3 +302,65 @@ fn train_table_errors_name_the_field() {
         .unwrap()
         .contains("\"train\""));
 }
+
+// ---- the WAV ----------------------------------------------------------------------------
+
+#[test]
+fn the_wav_file_has_the_model_s_l_af_within_1_db_per_100_ms_slot() {
+    use railimpact::noise::passby::sound::{laf_of_samples, synthesize, SAMPLE_RATE_HZ};
+    let p = prep();
+    let rec = impact_record();
+    let k = StudyFile::default().contact.hertz_stiffness_kn_per_mm * 1e6;
+    let speed = 100.0 / 3.6;
+    let impact = p.impact(&rec, k).unwrap();
+    let rolling = p.rolling(speed).unwrap();
+    let source = job_source(p, &rec, &impact, &rolling).unwrap();
+    let train = StudyFile::default().train.resolve(ORIGIN).unwrap();
+    let pb = pass_by(&source, &train, speed, &p.setup).unwrap();
+    let force = p.force_spectrum(&rec).unwrap();
+    let peak = peak_index(&rec.force_n, rec.static_load_n);
+    let sound = synthesize(&source, &pb, &force, peak, &p.setup).unwrap();
+
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("passby.wav");
+    let full = sound.write_wav(&path).unwrap();
+    // Read the file itself back: 16-bit mono at 44.1 kHz, samples × full scale / 32767 Pa.
+    let mut reader = hound::WavReader::open(&path).unwrap();
+    let spec = reader.spec();
+    assert_eq!((spec.channels, spec.sample_rate, spec.bits_per_sample), (1, 44_100, 16));
+    let samples: Vec<f64> = reader
+        .samples::<i16>()
+        .map(|s| s.unwrap() as f64 / 32767.0 * full)
+        .collect();
+    assert_eq!(samples.len(), sound.pressure_pa.len());
+    assert!(samples.iter().any(|s| s.abs() > 0.5 * full), "full scale {full} Pa too high");
+    let fs = SAMPLE_RATE_HZ as f64;
+    let laf = laf_of_samples(&samples, fs, &p.setup.bands).unwrap();
+    // Per 100 ms slot, the maxima of L_AF of the file and of the model (after the first
+    // second, the F weighting's start-up from silence).
+    let slot = 0.1;
+    let dur = pb.grid.len as f64 * pb.grid.step_s;
+    let mut worst: f64 = 0.0;
+    let mut slots = 0;
+    for s in 10..(dur / slot) as usize {
+        let (a, b) = (s as f64 * slot, (s + 1) as f64 * slot);
+        let model = (0..pb.grid.len)
+            .filter(|j| {
+                let t = (*j + 1) as f64 * pb.grid.step_s;
+                t > a && t <= b
+            })
+            .map(|j| pb.laf_dba[j])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let wav = ((a * fs) as usize..((b * fs) as usize).min(laf.len()))
+            .map(|i| laf[i])
+            .fold(f64::NEG_INFINITY, f64::max);
+        worst = worst.max((model - wav).abs());
+        slots += 1;
+    }
+    assert!(slots > 100, "{slots}");
+    assert!(worst < 1.0, "largest difference {worst} dB");
+    // The impacts are heard: the file's maximum is the model's pass-by maximum.
+    let max = laf.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!((max - pb.laf_max_dba).abs() < 1.0, "{max} vs {}", pb.laf_max_dba);
+    eprintln!("largest difference per 100 ms slot: {worst:.2} dB over {slots} slots; full scale {full} Pa");
+}

@@ -39,6 +39,7 @@ pub mod envelope;
 pub mod history;
 pub mod impulsive;
 pub mod rows;
+pub mod sound;
 pub mod weighting;
 
 pub use envelope::{band_envelopes, peak_index, BandEnvelope};
