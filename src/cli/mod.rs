@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 mod calibrate;
 mod geometry;
+mod listen;
 mod noise;
 mod wheel;
 
@@ -63,6 +64,9 @@ enum Command {
     },
     /// Print the JSON Schema of the study file.
     Schema,
+    /// The pass-by of one job of a results folder as a WAV file (44.1 kHz, 16 bit), its
+    /// calibration printed; the job is run again with the cache.
+    Listen(listen::ListenArgs),
     /// Figures (PNG, SVG) and report.html of a results folder, in RESULTS_DIR/plots.
     Plot {
         results_dir: PathBuf,
@@ -356,6 +360,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<i32> {
         Command::Run(a) => run(a),
         Command::Check(a) => check(a),
         Command::Status(a) => status(a),
+        Command::Listen(a) => listen::listen(a),
         Command::Plot { results_dir, dir } => {
             let opts = railimpact::plot::PlotOptions {
                 cache_root: Some(cache_root(&dir)),

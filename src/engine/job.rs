@@ -43,6 +43,8 @@ pub(super) struct JobPhysics {
     passby: PassByRows,
     /// What the pass-by was built from, and the job's speed (m/s) (FE track only).
     pub passby_source: Option<(PassBySource, f64)>,
+    /// The time loop's record, when asked for ([`simulate_job`]'s `keep_record`).
+    pub record: Option<SimulationResult>,
 }
 
 /// Runs `job` with its group's artefacts (or the reason they could not be had); never
@@ -54,7 +56,7 @@ pub(crate) fn run_job(
 ) -> JobOutput {
     let started = Instant::now();
     let result = match artifacts {
-        Ok(a) => catch_unwind(AssertUnwindSafe(|| simulate_job(loaded, job, a)))
+        Ok(a) => catch_unwind(AssertUnwindSafe(|| simulate_job(loaded, job, a, false)))
             .unwrap_or_else(|p| Err(format!("panic: {}", panic_message(p.as_ref())))),
         Err(e) => Err(format!("shared inputs of the job: {e}")),
     };
@@ -93,11 +95,13 @@ pub(crate) fn run_job(
 }
 
 /// The physics of one job; its pass-by with the study's `[train]` (the default train when
-/// the study has none) whenever the track radiates.
+/// the study has none) whenever the track radiates; `keep_record`: also hand back the time
+/// loop's record.
 pub(super) fn simulate_job(
     loaded: &LoadedStudy,
     job: &Job,
     a: &Artifacts,
+    keep_record: bool,
 ) -> std::result::Result<JobPhysics, String> {
     let origin = loaded.origin();
     let f = &job.file;
@@ -168,6 +172,7 @@ pub(super) fn simulate_job(
         rolling_dba,
         passby,
         passby_source,
+        record: keep_record.then_some(result),
     })
 }
 

@@ -40,6 +40,7 @@
 
 pub mod estimate;
 mod job;
+pub mod listen;
 pub mod preflight;
 mod progress;
 mod schedule;

@@ -72,7 +72,7 @@ pub fn source_text(loaded: &LoadedStudy) -> Result<String> {
 }
 
 /// The study of a results folder (module docs).
-fn load_source(dir: &Path) -> Result<LoadedStudy> {
+pub(crate) fn load_source(dir: &Path) -> Result<LoadedStudy> {
     let source = dir.join(SOURCE_FILE);
     let Ok(text) = std::fs::read_to_string(&source) else {
         return study::load_study(&dir.join("study.resolved.toml"));
