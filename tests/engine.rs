@@ -435,7 +435,11 @@ green_energy_tolerance = 1e-3
     // The default train's pass-by: 10 impacts and the pass-by row per job, the same bytes
     // whatever the thread count.
     for f in [PASSBY_FILE, PASSBY_HISTORY_FILE] {
-        assert_eq!(fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap(), "{f}");
+        assert_eq!(
+            fs::read(a.join(f)).unwrap(),
+            fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
     }
     let schema = railimpact::store::passby::passby_schema();
     let events: Vec<(String, PassByRow)> = read(&a.join(PASSBY_FILE), None, &schema)
@@ -456,11 +460,17 @@ green_energy_tolerance = 1e-3
             impacts.iter().map(|e| e.impact_index).collect::<Vec<_>>(),
             (0..10).map(Some).collect::<Vec<_>>()
         );
-        let loudest = impacts.iter().map(|e| e.laf_max_dba).fold(f64::MIN, f64::max);
+        let loudest = impacts
+            .iter()
+            .map(|e| e.laf_max_dba)
+            .fold(f64::MIN, f64::max);
         assert!(train.laf_max_dba >= loudest - 1e-9, "{train:?}");
         // Each impact's L_AE is the job's impact level over 0.125 s: + 10 lg 0.125.
         let want = row.impact_noise_dba.unwrap() + 10.0 * 0.125f64.log10();
-        assert!(impacts.iter().all(|e| (e.sel_dba - want).abs() < 1e-6), "{want}");
+        assert!(
+            impacts.iter().all(|e| (e.sel_dba - want).abs() < 1e-6),
+            "{want}"
+        );
     }
 }
 

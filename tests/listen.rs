@@ -31,7 +31,11 @@ fn job_id(out: &std::path::Path) -> String {
         .unwrap();
     let b = reader.into_iter().next().unwrap().unwrap();
     use arrow_array::cast::AsArray;
-    b.column_by_name("job_id").unwrap().as_string::<i32>().value(0).to_string()
+    b.column_by_name("job_id")
+        .unwrap()
+        .as_string::<i32>()
+        .value(0)
+        .to_string()
 }
 
 #[test]
@@ -43,16 +47,32 @@ fn listen_writes_a_calibrated_wav_and_refuses_bad_input() {
     let out = dir.path().join("out");
     let (s, o) = (study.to_str().unwrap(), out.to_str().unwrap());
     let run = railimpact(&["run", s, "--out", o, "--quiet"], &cache);
-    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let id = job_id(&out);
     let wav = dir.path().join("passby.wav");
     let w = wav.to_str().unwrap();
     let c = cache.to_str().unwrap();
 
-    let ok = railimpact(&["listen", o, "--job", &id, "--out", w, "--cache", c], &cache);
+    let ok = railimpact(
+        &["listen", o, "--job", &id, "--out", w, "--cache", c],
+        &cache,
+    );
     let stdout = String::from_utf8_lossy(&ok.stdout);
-    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
-    assert!(stdout.contains("full scale") && stdout.contains("Pa"), "{stdout}");
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    assert!(
+        stdout.contains("full scale") && stdout.contains("Pa"),
+        "{stdout}"
+    );
     assert!(stdout.contains("10 axles"), "{stdout}");
     let r = hound::WavReader::open(&wav).unwrap();
     assert_eq!((r.spec().sample_rate, r.spec().channels), (44_100, 1));
@@ -69,9 +89,24 @@ fn listen_writes_a_calibrated_wav_and_refuses_bad_input() {
     let train = dir.path().join("train.toml");
     fs::write(&train, "[train]\naxle_positions_m = [2.0]\n").unwrap();
     let one = dir.path().join("one.wav");
-    let args = ["listen", o, "--job", &id, "--train", train.to_str().unwrap()];
-    let r = railimpact(&[&args[..], &["--out", one.to_str().unwrap(), "--cache", c]].concat(), &cache);
-    assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stderr));
+    let args = [
+        "listen",
+        o,
+        "--job",
+        &id,
+        "--train",
+        train.to_str().unwrap(),
+    ];
+    let r = railimpact(
+        &[&args[..], &["--out", one.to_str().unwrap(), "--cache", c]].concat(),
+        &cache,
+    );
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
     assert!(String::from_utf8_lossy(&r.stdout).contains("1 axles"));
     assert!(hound::WavReader::open(&one).unwrap().len() < default_len);
 
@@ -84,10 +119,39 @@ fn listen_writes_a_calibrated_wav_and_refuses_bad_input() {
     let in_missing = missing.join("x.wav");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["listen", o, "--job", "0000", "--out", n], "--job"),
-        (vec!["listen", missing.to_str().unwrap(), "--job", &id, "--out", n], "nowhere"),
-        (vec!["listen", o, "--job", &id, "--out", in_missing.to_str().unwrap()], "--out"),
         (
-            vec!["listen", o, "--job", &id, "--train", bad_train.to_str().unwrap(), "--out", n],
+            vec![
+                "listen",
+                missing.to_str().unwrap(),
+                "--job",
+                &id,
+                "--out",
+                n,
+            ],
+            "nowhere",
+        ),
+        (
+            vec![
+                "listen",
+                o,
+                "--job",
+                &id,
+                "--out",
+                in_missing.to_str().unwrap(),
+            ],
+            "--out",
+        ),
+        (
+            vec![
+                "listen",
+                o,
+                "--job",
+                &id,
+                "--train",
+                bad_train.to_str().unwrap(),
+                "--out",
+                n,
+            ],
             "train.axle_positions_m",
         ),
     ];

@@ -327,13 +327,19 @@ fn the_wav_file_has_the_model_s_l_af_within_1_db_per_100_ms_slot() {
     // Read the file itself back: 16-bit mono at 44.1 kHz, samples × full scale / 32767 Pa.
     let mut reader = hound::WavReader::open(&path).unwrap();
     let spec = reader.spec();
-    assert_eq!((spec.channels, spec.sample_rate, spec.bits_per_sample), (1, 44_100, 16));
+    assert_eq!(
+        (spec.channels, spec.sample_rate, spec.bits_per_sample),
+        (1, 44_100, 16)
+    );
     let samples: Vec<f64> = reader
         .samples::<i16>()
         .map(|s| s.unwrap() as f64 / 32767.0 * full)
         .collect();
     assert_eq!(samples.len(), sound.pressure_pa.len());
-    assert!(samples.iter().any(|s| s.abs() > 0.5 * full), "full scale {full} Pa too high");
+    assert!(
+        samples.iter().any(|s| s.abs() > 0.5 * full),
+        "full scale {full} Pa too high"
+    );
     let fs = SAMPLE_RATE_HZ as f64;
     let laf = laf_of_samples(&samples, fs, &p.setup.bands).unwrap();
     // Per 100 ms slot, the maxima of L_AF of the file and of the model (after the first
@@ -361,6 +367,10 @@ fn the_wav_file_has_the_model_s_l_af_within_1_db_per_100_ms_slot() {
     assert!(worst < 1.0, "largest difference {worst} dB");
     // The impacts are heard: the file's maximum is the model's pass-by maximum.
     let max = laf.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    assert!((max - pb.laf_max_dba).abs() < 1.0, "{max} vs {}", pb.laf_max_dba);
+    assert!(
+        (max - pb.laf_max_dba).abs() < 1.0,
+        "{max} vs {}",
+        pb.laf_max_dba
+    );
     eprintln!("largest difference per 100 ms slot: {worst:.2} dB over {slots} slots; full scale {full} Pa");
 }

@@ -11,8 +11,8 @@
 use clap::Args;
 use railimpact::engine::listen::listen_input;
 use railimpact::noise::passby::{pass_by, sound};
-use railimpact::store::passby::{passby_from_batch, passby_schema, PASSBY_FILE};
 use railimpact::store::parquet_io::read;
+use railimpact::store::passby::{passby_from_batch, passby_schema, PASSBY_FILE};
 use railimpact::study::{Train, TrainConfig};
 use railimpact::Error;
 use serde::Deserialize;

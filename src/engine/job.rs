@@ -13,10 +13,10 @@ use std::time::Instant;
 use crate::contact::static_solve::PerStepSolver;
 use crate::interaction::contact_law::NormPerStep;
 use crate::interaction::{simulate, simulate_with_law, RailForce, RunSummary, SimulationResult};
+use crate::noise::passby::{self, PassBySource};
 use crate::pipeline::artifacts::Artifacts;
 use crate::pipeline::JobCrossing;
 use crate::pipeline::JobParams;
-use crate::noise::passby::{self, PassBySource};
 use crate::store::{
     ExtraColumn, ExtraValue, ForceRows, JobStatus, PassByRows, RunRow, SpectrumRow, ValueType,
 };

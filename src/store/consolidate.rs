@@ -38,8 +38,8 @@ use arrow_schema::SchemaRef;
 use super::encode::runs_batch;
 use super::parquet_io::{read, row_group_jobs, StreamWriter};
 use super::parts::{
-    part_path, read_consolidated_runs, remove_part, scan_parts, DATA_TABLES, FORCE_FILE,
-    PARTS_DIR, RUNS_FILE, SPECTRA_FILE,
+    part_path, read_consolidated_runs, remove_part, scan_parts, DATA_TABLES, FORCE_FILE, PARTS_DIR,
+    RUNS_FILE, SPECTRA_FILE,
 };
 use super::passby::{passby_history_schema, passby_schema, PASSBY_FILE, PASSBY_HISTORY_FILE};
 use super::rows::{JobStatus, RunRow};

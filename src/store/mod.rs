@@ -42,8 +42,8 @@ pub use consolidate::{
 pub use export::{write_csv, write_table, Column};
 pub use manifest::{rfc3339_utc, write_manifest, CacheCounts, JobCounts, Manifest};
 pub use parts::{
-    completed_jobs, scan_parts, write_job_part, write_job_part_with, PartScan, FORCE_FILE, PARTS_DIR, RUNS_FILE,
-    SPECTRA_FILE,
+    completed_jobs, scan_parts, write_job_part, write_job_part_with, PartScan, FORCE_FILE,
+    PARTS_DIR, RUNS_FILE, SPECTRA_FILE,
 };
 pub use passby::{PassByHistory, PassByRow, PassByRows, PASSBY_FILE, PASSBY_HISTORY_FILE};
 pub use rows::{ExtraValue, ForceRows, JobStatus, RunRow, SpectrumRow};

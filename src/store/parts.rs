@@ -25,8 +25,8 @@ pub(crate) type OpenedFile = (PathBuf, u64, SystemTime);
 
 use super::decode::runs_from_batch;
 use super::encode::{force_batch, runs_batch, spectra_batch};
-use super::passby::{passby_batch, passby_history_batch, PassByRows};
 use super::parquet_io::{open, open_file, read, read_from, StreamWriter};
+use super::passby::{passby_batch, passby_history_batch, PassByRows};
 use super::rows::{ForceRows, JobStatus, RunRow, SpectrumRow};
 use crate::io::atomic::{remove_stale_temps, sync_dir, STALE_TEMP_AGE};
 use crate::{Error, Result};

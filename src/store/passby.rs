@@ -15,9 +15,9 @@
 
 use std::sync::Arc;
 
-use arrow_array::{Array, ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_array::cast::AsArray;
 use arrow_array::types::Int64Type;
+use arrow_array::{Array, ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_schema::SchemaRef;
 
 use super::decode::{column, f64s, opt_f64};
@@ -254,15 +254,16 @@ fn arc<A: Array + 'static>(a: A) -> ArrayRef {
 }
 
 fn ids(job_id: &str, n: usize) -> ArrayRef {
-    arc(StringArray::from_iter_values(std::iter::repeat_n(job_id, n)))
+    arc(StringArray::from_iter_values(std::iter::repeat_n(
+        job_id, n,
+    )))
 }
 
 /// One job's events as a `passby.parquet` batch.
 pub fn passby_batch(job_id: &str, rows: &[PassByRow]) -> Result<RecordBatch> {
     let f = |get: fn(&PassByRow) -> f64| arc(Float64Array::from_iter_values(rows.iter().map(get)));
-    let o = |get: fn(&PassByRow) -> Option<f64>| {
-        arc(rows.iter().map(get).collect::<Float64Array>())
-    };
+    let o =
+        |get: fn(&PassByRow) -> Option<f64>| arc(rows.iter().map(get).collect::<Float64Array>());
     let columns = vec![
         ids(job_id, rows.len()),
         arc(rows.iter().map(|r| r.impact_index).collect::<Int64Array>()),
@@ -287,9 +288,13 @@ pub fn passby_batch(job_id: &str, rows: &[PassByRow]) -> Result<RecordBatch> {
 /// One job's history as a `passby_history.parquet` batch.
 pub fn passby_history_batch(job_id: &str, h: &PassByHistory) -> Result<RecordBatch> {
     let n = h.len();
-    if [h.laf_dba.len(), h.laf_rolling_dba.len(), h.laf_impact_dba.len()]
-        .iter()
-        .any(|&l| l != n)
+    if [
+        h.laf_dba.len(),
+        h.laf_rolling_dba.len(),
+        h.laf_impact_dba.len(),
+    ]
+    .iter()
+    .any(|&l| l != n)
     {
         return Err(store_err(format!(
             "job {job_id}: pass-by history columns have different lengths"
@@ -409,7 +414,10 @@ mod tests {
     fn rows_round_trip_and_unequal_history_columns_are_refused() {
         let rows = vec![event(Some(0)), event(Some(1)), event(None)];
         let back = passby_from_batch(&passby_batch("j", &rows).unwrap()).unwrap();
-        assert_eq!(back.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>(), rows);
+        assert_eq!(
+            back.iter().map(|(_, r)| r.clone()).collect::<Vec<_>>(),
+            rows
+        );
         assert!(back.iter().all(|(id, _)| id == "j"));
         let h = PassByHistory {
             time_s: vec![0.01, 0.02],

@@ -228,8 +228,8 @@ impl Sound {
         let wav = |e: hound::Error| Error::Store(format!("{}: {e}", path.display()));
         crate::io::atomic::write_atomic(path, |mut file| {
             {
-                let mut w = hound::WavWriter::new(std::io::BufWriter::new(&mut file), spec)
-                    .map_err(wav)?;
+                let mut w =
+                    hound::WavWriter::new(std::io::BufWriter::new(&mut file), spec).map_err(wav)?;
                 for p in &self.pressure_pa {
                     let s = (p / full * 32767.0).round().clamp(-32767.0, 32767.0) as i16;
                     w.write_sample(s).map_err(wav)?;
@@ -244,7 +244,11 @@ impl Sound {
 
 /// L_AF (dB(A)) at every sample of a sound `pressure_pa` sampled at `rate_hz`, by band
 /// analysis in `bands` (module doc).
-pub fn laf_of_samples(pressure_pa: &[f64], rate_hz: f64, bands: &[ThirdOctave]) -> Result<Vec<f64>> {
+pub fn laf_of_samples(
+    pressure_pa: &[f64],
+    rate_hz: f64,
+    bands: &[ThirdOctave],
+) -> Result<Vec<f64>> {
     let s = Spectrum::of_record(pressure_pa, 1.0 / rate_hz)?;
     let mut pa2 = vec![0.0; pressure_pa.len()];
     for b in bands {
