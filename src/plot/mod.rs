@@ -17,6 +17,9 @@
 //!   `rolling_pressure_a`): one-third octave spectra, one figure per speed;
 //! - `noise_speed` ([`noise_speed`], runs.parquet `impact_noise_dba`,
 //!   `rolling_noise_dba`): overall dB(A) against speed on a logarithmic axis;
+//! - `passby_<speed>kmh` and `passby_max_speed` ([`passby`], passby.parquet and
+//!   passby_history.parquet): the pass-by's L_AF(t) with the impacts marked, and its
+//!   L_AF,max against speed per dip angle;
 //! - `trajectory` / `trajectory_<dip>mrad` ([`trajectory`], computed from
 //!   study.resolved.toml by [`crossing`]): the quasi-static trajectory and its estimated dip
 //!   angle, one per crossing geometry;
@@ -49,6 +52,7 @@ pub mod loss_duration;
 pub mod min_force;
 pub mod mobility;
 pub mod noise_speed;
+pub mod passby;
 pub mod peak_ratio;
 pub mod pressure_map;
 pub mod report;
@@ -417,6 +421,7 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     });
     stages::spectrum_figures(&res, &ok, &colors, lumped_only, &mut out, &mut notes)?;
     stages::noise_speed_figure(&ok, &colors, &mut out)?;
+    passby::draw(dir, &ok, &colors, &mut out, &mut notes)?;
     match &resolved {
         Ok(rs) => {
             let root = opts.cache_root.clone().unwrap_or_else(Cache::default_root);

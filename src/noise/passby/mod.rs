@@ -33,7 +33,9 @@
 //! the adjustment $K_I$ of the most prominent impulse.
 //!
 //! The history spans from the first axle [`MARGIN_M`] before the impact position (at least
-//! 1 s before its impact) to the last axle as far after it (at least 2 s).
+//! 1 s before its impact) to the last axle as far after it (at least 2 s). The F weighting of
+//! the rolling noise starts from its first slot's mean square (the approaching train was
+//! audible before the history begins), that of the impacts from zero.
 
 pub mod envelope;
 pub mod history;
@@ -54,7 +56,9 @@ use crate::spectral::a_weighting_db;
 use crate::study::Train;
 use crate::{Error, Result};
 use history::{BandHistory, Grid};
-use weighting::{equivalent_level_db, exposure_level_db, level_db, time_weighted, TAU_F_S};
+use weighting::{
+    equivalent_level_db, exposure_level_db, level_db, time_weighted, time_weighted_from, TAU_F_S,
+};
 
 /// Step of the pass-by history (s).
 pub const STEP_S: f64 = 0.001;
@@ -219,7 +223,14 @@ pub fn pass_by(
     let pa_imp = weighted(&bands.impact);
     let pa_roll = weighted(&bands.rolling);
     let y_imp = time_weighted(&pa_imp, h, TAU_F_S);
-    let y_roll = time_weighted(&pa_roll, h, TAU_F_S);
+    // The rolling noise was there before the history begins: its F-weighted mean square
+    // starts at its first slot's (the train 150 m away approaches slowly), not at zero.
+    let y_roll = time_weighted_from(
+        &pa_roll,
+        h,
+        TAU_F_S,
+        pa_roll.first().copied().unwrap_or(0.0),
+    );
     let laf_dba: Vec<f64> = y_imp
         .iter()
         .zip(&y_roll)

@@ -27,8 +27,14 @@ pub const TAU_F_S: f64 = 0.125;
 /// The time-weighted mean square at the end of each slot (Pa²), from the slot means `x`
 /// (Pa²) of step `h_s` (s), time constant `tau_s` (s), starting from zero.
 pub fn time_weighted(x: &[f64], h_s: f64, tau_s: f64) -> Vec<f64> {
+    time_weighted_from(x, h_s, tau_s, 0.0)
+}
+
+/// [`time_weighted`] starting from the mean square `y0_pa2` (Pa²) at the start of the first
+/// slot (a sound that was already there before the series begins).
+pub fn time_weighted_from(x: &[f64], h_s: f64, tau_s: f64, y0_pa2: f64) -> Vec<f64> {
     let a = (-h_s / tau_s).exp();
-    let mut y = 0.0;
+    let mut y = y0_pa2;
     x.iter()
         .map(|xi| {
             y = y * a + xi * (1.0 - a);
