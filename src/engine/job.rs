@@ -154,7 +154,18 @@ pub(super) fn simulate_job(
             let train = f.train.resolve(&origin).map_err(text)?;
             let pb = passby::pass_by(source, &train, *v, &a.noise.setup)
                 .map_err(|e| format!("pass-by: {e}"))?;
-            passby::passby_rows(&pb)
+            let rows = passby::passby_rows(&pb);
+            if let Some(bad) = rows
+                .events
+                .iter()
+                .find(|e| !(e.laf_max_dba.is_finite() && e.sel_dba.is_finite()))
+            {
+                return Err(format!(
+                    "pass-by: non-finite L_AF,max {} / SEL {} dB(A) (impact {:?})",
+                    bad.laf_max_dba, bad.sel_dba, bad.impact_index
+                ));
+            }
+            rows
         }
         None => PassByRows::default(),
     };

@@ -37,7 +37,7 @@ use std::path::Path;
 /// Sampling rate of the sound (Hz).
 pub const SAMPLE_RATE_HZ: u32 = 44_100;
 /// Seed of the rolling noise.
-const SEED: u64 = 0x5eed_0f_7a55_b1;
+const SEED: u64 = 0x5eed_0f7a_55b1;
 
 /// The sound pressure at the receiver: sample i at `t0_s + i / SAMPLE_RATE_HZ`.
 #[derive(Debug, Clone, PartialEq)]
