@@ -16,7 +16,13 @@
 //! project's NT ACOU 112 report example (J. M. Requena Plens); the method's own text was not
 //! available here. The onset's start is read as the method describes it in words, the last
 //! point before the maximum where the slope of $L_{AF}$ falls below the 10 dB/s of an onset
-//! (A: the slope taken between neighbouring samples of the level history).
+//! (A: the slope taken between neighbouring samples of the level history). The F weighting
+//! rounds the top of every rise (the level approaches its maximum ever more slowly), so the
+//! search skips back over the part just before the maximum where the level still rises but
+//! slower than 10 dB/s (at most τ_F) before it looks for the start (A); OR is the mean slope
+//! of the steep part, LD the whole rise to the maximum.
+
+use super::weighting::TAU_F_S;
 
 /// The lowest slope of an onset (dB/s).
 pub const MIN_ONSET_RATE_DB_PER_S: f64 = 10.0;
@@ -50,15 +56,28 @@ pub fn adjustment_db(prominence: f64) -> f64 {
 
 /// The rating of the impulse whose maximum is sample `max_index` of the level history
 /// `laf_db` (dB, step `h_s`); the onset is searched back from the maximum, not before
-/// sample `earliest`.
+/// sample `earliest`: first back over the rounded top (the level still rising, slower than
+/// 10 dB/s, at most τ_F = 125 ms), to the end of the steep rise; then back while the slope
+/// is at least 10 dB/s, to the onset's start. LD = L(max) − L(start); OR = the mean slope of
+/// the steep rise, (L(end) − L(start))/(t_end − t_start).
 pub fn rate_onset(laf_db: &[f64], h_s: f64, max_index: usize, earliest: usize) -> Impulsiveness {
-    let mut start = max_index;
-    while start > earliest && (laf_db[start] - laf_db[start - 1]) / h_s >= MIN_ONSET_RATE_DB_PER_S {
+    let slope = |j: usize| (laf_db[j] - laf_db[j - 1]) / h_s;
+    // The rounded top: back from the maximum while the level still rises, but slower than
+    // an onset, for at most τ_F.
+    let top_limit = max_index
+        .saturating_sub((TAU_F_S / h_s).round() as usize)
+        .max(earliest);
+    let mut end = max_index;
+    while end > top_limit && slope(end) >= 0.0 && slope(end) < MIN_ONSET_RATE_DB_PER_S {
+        end -= 1;
+    }
+    let mut start = end;
+    while start > earliest && slope(start) >= MIN_ONSET_RATE_DB_PER_S {
         start -= 1;
     }
     let ld = laf_db[max_index] - laf_db[start];
-    let duration = (max_index - start) as f64 * h_s;
-    if start == max_index || ld.is_nan() || ld <= 0.0 {
+    let duration = (end - start) as f64 * h_s;
+    if start == end || ld.is_nan() || ld <= 0.0 {
         return Impulsiveness {
             level_difference_db: 0.0,
             onset_rate_db_per_s: 0.0,
@@ -66,7 +85,7 @@ pub fn rate_onset(laf_db: &[f64], h_s: f64, max_index: usize, earliest: usize) -
             adjustment_db: 0.0,
         };
     }
-    let or = ld / duration;
+    let or = (laf_db[end] - laf_db[start]) / duration;
     let p = predicted_prominence(or, ld);
     Impulsiveness {
         level_difference_db: ld,
@@ -114,5 +133,24 @@ mod tests {
         let r = rate_onset(&slow, h, 199, 0);
         assert_eq!(r.adjustment_db, 0.0);
         assert!(r.prominence.is_nan());
+    }
+
+    #[test]
+    fn an_onset_with_a_rounded_top_is_found() {
+        // 50 dB, then 70 − 20 e^{−t/5 ms} for 40 ms (the slope falls below 10 dB/s at the
+        // top, t > 30 ms), then a decay: the rounded top is no reason to miss the onset.
+        let h = 0.001;
+        let mut l: Vec<f64> = vec![50.0; 100];
+        l.extend((1..=40).map(|i| 70.0 - 20.0 * (-(i as f64) / 5.0).exp()));
+        let top = l[139];
+        l.extend((1..=100).map(|i| top - 0.03 * i as f64));
+        let r = rate_onset(&l, h, 139, 0);
+        assert!(
+            (r.level_difference_db - (l[139] - 50.0)).abs() < 1e-9,
+            "{r:?}"
+        );
+        // The steep part: from 50 dB to where the slope drops below 10 dB/s.
+        assert!(r.onset_rate_db_per_s > 500.0, "{r:?}");
+        assert!(r.adjustment_db > 0.0, "{r:?}");
     }
 }
