@@ -32,6 +32,7 @@ fn row(speed: f64, dip: f64, mv: &str) -> RunRow {
         peak_position_m: Some(0.3),
         impact_noise_dba: Some(90.0),
         rolling_noise_dba: Some(80.0),
+        effective_dip_angle_mrad: None,
         status: JobStatus::Ok,
         error: None,
         elapsed_s: 0.1,

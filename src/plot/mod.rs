@@ -20,6 +20,9 @@
 //! - `passby_<speed>kmh` and `passby_max_speed` ([`passby`], passby.parquet and
 //!   passby_history.parquet): the pass-by's L_AF(t) with the impacts marked, and its
 //!   L_AF,max against speed per dip angle;
+//! - `spread_ecdf`, `dip_shift` ([`spread`], runs.parquet, studies with a sampled axis):
+//!   distributions of peak force and impact noise per group of the other parameters, and
+//!   the effective dip angle against the lateral shift;
 //! - `trajectory` / `trajectory_<dip>mrad` ([`trajectory`], computed from
 //!   study.resolved.toml by [`crossing`]): the quasi-static trajectory and its estimated dip
 //!   angle, one per crossing geometry;
@@ -60,6 +63,7 @@ pub mod resolved;
 pub mod series;
 pub mod spectra;
 pub mod speed_sweep;
+pub mod spread;
 mod stages;
 pub mod style;
 pub mod trajectory;
@@ -422,6 +426,7 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     stages::spectrum_figures(&res, &ok, &colors, lumped_only, &mut out, &mut notes)?;
     stages::noise_speed_figure(&ok, &colors, &mut out)?;
     passby::draw(dir, &ok, &colors, &mut out, &mut notes)?;
+    stages::spread_figures(&ok, &mut out)?;
     match &resolved {
         Ok(rs) => {
             let root = opts.cache_root.clone().unwrap_or_else(Cache::default_root);

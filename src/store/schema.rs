@@ -193,6 +193,13 @@ pub const RUNS_COLUMNS: &[ColumnSpec] = &[
         None,
         "plausibility warnings (results outside the model's physics), joined by \"; \"; empty when none",
     ),
+    col(
+        "effective_dip_angle_mrad",
+        F64,
+        true,
+        Some("mrad"),
+        "dip angle of this wheel's quasi-static trajectory over the 3-D crossing (null for profile-1d)",
+    ),
 ];
 
 /// Columns of `force.parquet` (one row per stored time step of each ok job).
@@ -383,6 +390,13 @@ pub fn results_schema_json() -> serde_json::Value {
                 "description": "per job with a pass-by: L_AF(t) every 10 ms; one row group \
                     per job",
                 "columns": columns_json(super::passby::PASSBY_HISTORY_COLUMNS),
+            },
+            "summary.parquet": {
+                "description": "one row per group of runs (the non-sampled parameters) and \
+                    summarised quantity: the group columns first (speed_kmh, dip_angle_mrad, \
+                    move, wheel, contact and the non-sampled swept columns of runs.parquet, \
+                    typed as there), then these",
+                "columns": columns_json(super::summary::SUMMARY_COLUMNS),
             },
         },
     })
