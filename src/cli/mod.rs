@@ -14,6 +14,7 @@ mod calibrate;
 mod geometry;
 mod listen;
 mod noise;
+mod slurm;
 mod summary;
 mod wheel;
 
@@ -39,6 +40,12 @@ enum Command {
     /// Count, mean and percentiles (p5, p50, p95, max) of peak force, noise and effective
     /// dip per combination of the non-sampled parameters of a results folder.
     Summary(summary::SummaryArgs),
+    /// The study as a Slurm job array (one task per shard) and a dependent job that
+    /// consolidates the tables and reports the status; printed as a submission script, or
+    /// submitted with --submit.
+    Slurm(slurm::SlurmArgs),
+    /// Merge the parts of a results folder into its tables without running a job.
+    Consolidate(slurm::ConsolidateArgs),
     /// Track model outputs.
     Track {
         #[command(subcommand)]
@@ -366,6 +373,8 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<i32> {
         Command::Status(a) => status(a),
         Command::Listen(a) => listen::listen(a),
         Command::Summary(a) => summary::summary(a),
+        Command::Slurm(a) => slurm::slurm(a),
+        Command::Consolidate(a) => slurm::consolidate(a),
         Command::Plot { results_dir, dir } => {
             let opts = railimpact::plot::PlotOptions {
                 cache_root: Some(cache_root(&dir)),

@@ -16,6 +16,9 @@
 //!   <out>/manifest.json                   (unless nothing ran and nothing changed)
 //! ```
 //!
+//! `collect.rs`: consolidation alone (`railimpact consolidate`); `slurm.rs`: a study as a
+//! Slurm job array with a dependent consolidation job (`railimpact slurm`).
+//!
 //! - **Resume.** The per-job parts are the journal: a rerun skips every job whose part (or
 //!   consolidated row) says ok, so rerunning a finished study runs nothing and writes
 //!   nothing (it succeeds on a full disk); a killed run restarts where it stopped; shards of one study may write
@@ -38,15 +41,18 @@
 //! - [`available_threads`]: the CPUs this process may use (`threads.rs`); [`cap_threads`]
 //!   lowers a request above them.
 
+mod collect;
 pub mod estimate;
 mod job;
 pub mod listen;
 pub mod preflight;
 mod progress;
 mod schedule;
+pub mod slurm;
 pub mod status;
 mod threads;
 
+pub use collect::consolidate_results;
 pub use estimate::{Estimate, Limits, MemoryLimit};
 pub use preflight::{plan_study, Plan, PlanOptions};
 pub use status::{status, StatusReport};
@@ -124,6 +130,8 @@ pub fn run_study(loaded: &LoadedStudy, opts: &RunOptions) -> Result<RunReport> {
 /// Runs the jobs of a plan ([`plan_study`] with `keep_jobs`; the caller has applied the
 /// limits and shown the warnings) into `opts.out_dir`; as [`run_study`] otherwise.
 pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result<RunReport> {
+    // The lock timeout is read now, so a bad setting stops the run before its first job.
+    crate::io::lock::LockOptions::from_env()?;
     let started = Instant::now();
     let start_time = SystemTime::now();
     let stats_before = opts.cache.stats();
@@ -161,13 +169,13 @@ pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result
     let counts = counts?;
 
     let order: Vec<String> = jobs.iter().map(|j| j.id.clone()).collect();
-    let tables_written = {
+    // Checked first without the lock: a finished study run again takes no lock and so
+    // writes nothing (creating the lock file needs room on the disk).
+    let tables_written = store::consolidation_needed(out, &order)? && {
         let _lock = store::lock_results(out)?;
         let needed = store::consolidation_needed(out, &order)?;
         if needed {
             store::consolidate_locked(out, &order, &job::extra_declarations(jobs))?;
-        }
-        if needed || !out.join(store::SUMMARY_FILE).is_file() {
             store::write_summary(out)?;
         }
         needed
@@ -269,8 +277,14 @@ fn run_jobs(
     pool.install(|| scheduler.run(threads + 1))
 }
 
-/// The jobs of shard `(i, n)` (all without a shard); a bad shard is a usage error.
-fn select_shard(jobs: &[Job], shard: Option<(usize, usize)>) -> Result<Vec<&Job>> {
+/// The shard (1-based, of `n` ≥ 1) of the job with index `index`: index ≡ shard − 1 (mod n).
+pub fn shard_of(index: usize, n: usize) -> usize {
+    index % n + 1
+}
+
+/// The jobs of shard `(i, n)` (all without a shard), in study order; a bad shard is a
+/// usage error.
+pub fn select_shard(jobs: &[Job], shard: Option<(usize, usize)>) -> Result<Vec<&Job>> {
     let Some((i, n)) = shard else {
         return Ok(jobs.iter().collect());
     };
@@ -281,7 +295,7 @@ fn select_shard(jobs: &[Job], shard: Option<(usize, usize)>) -> Result<Vec<&Job>
             format!("{i}/{n}: expected I/N with 1 ≤ I ≤ N"),
         ));
     }
-    Ok(jobs.iter().filter(|j| j.index % n == i - 1).collect())
+    Ok(jobs.iter().filter(|j| shard_of(j.index, n) == i).collect())
 }
 
 /// The study as saved in `study.resolved.toml`: defaults written out, and every path (the

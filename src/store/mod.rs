@@ -38,7 +38,8 @@ pub mod rows;
 pub mod schema;
 pub mod summary;
 
-pub use crate::io::atomic::{write_text_atomic, FileLock};
+pub use crate::io::atomic::write_text_atomic;
+pub use crate::io::lock::FileLock;
 pub use consolidate::{
     consolidate, consolidate_locked, consolidation_needed, lock_results, ConsolidateReport,
 };
