@@ -255,7 +255,10 @@ fn unquoted_dotted_grid_keys_mean_the_quoted_ones() {
     let (field, reason) = parse_error("[grid]\nspeed_kmh = 80\n");
     assert_eq!(
         (field.as_str(), reason.as_str()),
-        ("grid.speed_kmh", "expected a list, found a whole number 80")
+        (
+            "grid.speed_kmh",
+            "expected a list, or a table of a sampled axis or a folder, found a whole number 80"
+        )
     );
 }
 

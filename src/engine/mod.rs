@@ -44,6 +44,7 @@
 mod collect;
 pub mod estimate;
 mod job;
+pub mod listen;
 pub mod preflight;
 mod progress;
 mod schedule;

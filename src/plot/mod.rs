@@ -17,6 +17,9 @@
 //!   `rolling_pressure_a`): one-third octave spectra, one figure per speed;
 //! - `noise_speed` ([`noise_speed`], runs.parquet `impact_noise_dba`,
 //!   `rolling_noise_dba`): overall dB(A) against speed on a logarithmic axis;
+//! - `passby_<speed>kmh` and `passby_max_speed` ([`passby`], passby.parquet and
+//!   passby_history.parquet): the pass-by's L_AF(t) with the impacts marked, and its
+//!   L_AF,max against speed per dip angle;
 //! - `spread_ecdf`, `dip_shift` ([`spread`], runs.parquet, studies with a sampled axis):
 //!   distributions of peak force and impact noise per group of the other parameters, and
 //!   the effective dip angle against the lateral shift;
@@ -52,6 +55,7 @@ pub mod loss_duration;
 pub mod min_force;
 pub mod mobility;
 pub mod noise_speed;
+pub mod passby;
 pub mod peak_ratio;
 pub mod pressure_map;
 pub mod report;
@@ -437,6 +441,7 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     });
     stages::spectrum_figures(&res, &ok, &colors, lumped_only, &mut out, &mut notes)?;
     stages::noise_speed_figure(&ok, &colors, &mut out)?;
+    passby::draw(dir, &ok, &colors, &mut out, &mut notes)?;
     stages::spread_figures(&all_ok, &mut out)?;
     match &resolved {
         Ok(rs) => {
