@@ -551,7 +551,7 @@ fn a_runs_file_without_its_force_file_is_debris_and_a_part_being_written_is_kept
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    let expected: BTreeSet<String> = ["force", "spectra"]
+    let expected: BTreeSet<String> = ["force", "spectra", "passby", "passby_history"]
         .iter()
         .map(|t| format!("{writing}.{t}.parquet"))
         .collect();
