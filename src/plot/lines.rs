@@ -88,6 +88,19 @@ pub struct Panel {
     pub lines: Vec<Line>,
 }
 
+/// Panels of (caption, lines) that share the axes `x` and `y`.
+pub fn panels_on(panels: Vec<(String, Vec<Line>)>, x: &Axis, y: &Axis) -> Vec<Panel> {
+    panels
+        .into_iter()
+        .map(|(caption, lines)| Panel {
+            caption,
+            x: x.clone(),
+            y: y.clone(),
+            lines,
+        })
+        .collect()
+}
+
 /// How the panels share the figure.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Layout {

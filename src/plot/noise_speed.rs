@@ -8,7 +8,7 @@
 
 use super::axis::Axis;
 use super::group::{extras_key, moves, series_key, series_label, Varies};
-use super::lines::{Layout, Line, LineFigure, Marker, Panel, Stroke};
+use super::lines::{panels_on, Layout, Line, LineFigure, Marker, Stroke};
 use super::series::{extent, padded};
 use super::style;
 use crate::store::RunRow;
@@ -137,14 +137,6 @@ pub fn build(ok: &[&RunRow], color: &dyn Fn(&RunRow) -> usize) -> Result<LineFig
         title: TITLE.into(),
         size: style::SPECTRUM_SIZE,
         layout: Layout::Row,
-        panels: panels
-            .into_iter()
-            .map(|(caption, lines)| Panel {
-                caption,
-                x: x.clone(),
-                y: y.clone(),
-                lines,
-            })
-            .collect(),
+        panels: panels_on(panels, &x, &y),
     })
 }

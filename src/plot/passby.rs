@@ -15,8 +15,8 @@ use std::path::Path;
 
 use super::axis::Axis;
 use super::group::{moves, num, series_key, series_label, Varies};
-use super::lines::{Layout, Line, LineFigure, Marker, Panel, Stroke};
-use super::series::{extent, padded, pick_even};
+use super::lines::{panels_on, Layout, Line, LineFigure, Marker, Stroke};
+use super::series::{extent, padded, speeds_to_draw};
 use super::style;
 use crate::store::parquet_io::{read, row_group_jobs};
 use crate::store::passby::{
@@ -135,13 +135,7 @@ pub fn history_figures(
         ));
     }
     let varies = Varies::of(with.iter().copied());
-    let mut speeds: Vec<f64> = with.iter().map(|r| r.speed_kmh).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
-    let picked: Vec<f64> = pick_even(speeds.len(), style::MAX_FIGURES_PER_KIND)
-        .iter()
-        .map(|&i| speeds[i])
-        .collect();
+    let (speeds, picked) = speeds_to_draw(&with, style::MAX_FIGURES_PER_KIND);
     let note = (picked.len() < speeds.len()).then(|| {
         format!(
             "{HISTORY_FIGURE}: drawn for {} of {} speeds (evenly spread)",
@@ -245,15 +239,7 @@ pub fn history_figures(
             title: title.clone(),
             size: (style::SPECTRUM_SIZE.0, 180 + 380 * n),
             layout: Layout::Column(vec![1; n as usize]),
-            panels: panels
-                .into_iter()
-                .map(|(caption, lines)| Panel {
-                    caption,
-                    x: x.clone(),
-                    y: y.clone(),
-                    lines,
-                })
-                .collect(),
+            panels: panels_on(panels, &x, &y),
         };
         out.push((format!("passby_{}kmh", num(v)), title, caption, fig));
     }

@@ -100,6 +100,19 @@ pub fn extent(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
         })
 }
 
+/// The distinct speeds of `rows`, ascending, and at most `max` of them evenly spread
+/// ([`pick_even`]): the speeds a figure-per-speed kind draws.
+pub fn speeds_to_draw(rows: &[&crate::store::RunRow], max: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut speeds: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let picked = pick_even(speeds.len(), max)
+        .iter()
+        .map(|&i| speeds[i])
+        .collect();
+    (speeds, picked)
+}
+
 /// Indices of at most `max` of `n` ordered items, evenly spread and always including the
 /// first and the last: all of them when `n <= max`; `[0]` when `max` is 1.
 pub fn pick_even(n: usize, max: usize) -> Vec<usize> {

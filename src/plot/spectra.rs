@@ -24,8 +24,8 @@
 
 use super::axis::Axis;
 use super::group::{moves, num, series_key, series_label, Varies};
-use super::lines::{Layout, Line, LineFigure, Marker, Panel, Stroke};
-use super::series::{extent, padded, pick_even};
+use super::lines::{panels_on, Layout, Line, LineFigure, Marker, Stroke};
+use super::series::{extent, padded, pick_even, speeds_to_draw};
 use super::style;
 use crate::noise::rows::{
     CONTACT_FORCE, EQUIVALENT_ROUGHNESS, IMPACT_PRESSURE_A, ROLLING_PRESSURE_A,
@@ -179,13 +179,7 @@ pub fn plan(
         ));
     }
     let varies = Varies::of(with.iter().copied());
-    let mut speeds: Vec<f64> = with.iter().map(|r| r.speed_kmh).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
-    let picked: Vec<f64> = pick_even(speeds.len(), style::MAX_FIGURES_PER_KIND)
-        .iter()
-        .map(|&i| speeds[i])
-        .collect();
+    let (speeds, picked) = speeds_to_draw(&with, style::MAX_FIGURES_PER_KIND);
     let note = (picked.len() < speeds.len()).then(|| {
         let left: Vec<String> = speeds
             .iter()
@@ -308,16 +302,7 @@ pub fn plan(
                     title: title.clone(),
                     size: style::SPECTRUM_SIZE,
                     layout: Layout::Row,
-                    panels: p
-                        .panels
-                        .into_iter()
-                        .map(|(caption, lines)| Panel {
-                            caption,
-                            x: x.clone(),
-                            y: y.clone(),
-                            lines,
-                        })
-                        .collect(),
+                    panels: panels_on(p.panels, &x, &y),
                 },
                 title,
                 caption,
