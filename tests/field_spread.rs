@@ -108,6 +108,19 @@ fn bad_distribution_tables_exit_2_naming_the_field() {
             "grid.vehicle.lateral_shift_mm.seed",
         ),
     ];
+    // A good one: `check` says the axis is drawn.
+    let path = tmp.path().join("good.toml");
+    fs::write(
+        &path,
+        "[grid]\n\"vehicle.lateral_shift_mm\" = { normal = { mean = 0, sd = 1 }, n = 4, seed = 1 }\n",
+    )
+    .unwrap();
+    let out = common::railimpact(&["check", path.to_str().unwrap()], tmp.path());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("vehicle_lateral_shift_mm (4 draws)"),
+        "{text}"
+    );
     for (axis, field) in cases {
         let path = tmp.path().join("s.toml");
         fs::write(

@@ -32,7 +32,10 @@ pub fn check_report_of(loaded: &LoadedStudy, jobs: &[Job], total: usize) -> Stri
         let sizes: Vec<String> = axes
             .iter()
             .zip(&columns)
-            .map(|(a, name)| format!("{name} ({})", a.values.len()))
+            .map(|(a, name)| match a.sampled {
+                true => format!("{name} ({} draws)", a.values.len()),
+                false => format!("{name} ({})", a.values.len()),
+            })
             .collect();
         out.push_str(&format!("swept: {}\n", sizes.join(" × ")));
     }
