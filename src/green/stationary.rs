@@ -341,7 +341,7 @@ impl StationaryGreen {
                 let alpha: Vec<C64> = (0..s.n_freq())
                     .map(|k| l.receptance_complex(s.omega(k)))
                     .collect();
-                let g = inverse(s, &alpha)?;
+                let g = Inverse::new(s).apply(&alpha)?;
                 let (e_pt, tail) = energies(&g, s);
                 let limit = s.energy_tolerance * e_pt;
                 let (kept, left) = stored_part(&g, &tail, 0, limit, s.causal_len());
@@ -477,37 +477,68 @@ fn truncation_end(tail: &[f64], from: usize, limit: f64) -> usize {
         .unwrap_or(tail.len() - 1)
 }
 
-/// $h(m)$ from receptances at the complex frequencies `s.omega(k)` (k < n_freq, zero
-/// above): real inverse FFT of `alpha[k]·weight(k)`, scaled by 1/N, times $e^{\eta t}$
-/// (t taken negative in the last quarter of the period), precursor added at t = 0.
-fn inverse(s: &GreenSettings, alpha: &[C64]) -> Result<Vec<f64>> {
-    let n = s.n_fft();
-    let mut planner = RealFftPlanner::<f64>::new();
-    let c2r = planner.plan_fft_inverse(n);
-    let mut spec = c2r.make_input_vec();
-    for (k, a) in alpha.iter().enumerate() {
-        spec[k] = *a * s.weight(k);
+/// The inverse transform of one column of receptances ([`Inverse::apply`]), with what
+/// does not depend on the column computed once per set: the FFT plan, the pulse-and-taper
+/// weights $\mathrm{sinc}^2 w_k$ ([`GreenSettings::weight`]) and the exponential window
+/// $e^{\eta t_m}/N$ that undoes the complex frequency. The same numbers as computing them
+/// per column (the same operations on the same values), without the per-column cost
+/// (a planner, a complex sine and an exponential per frequency and lag, about a quarter of
+/// the set's build time).
+struct Inverse {
+    c2r: std::sync::Arc<dyn realfft::ComplexToReal<f64>>,
+    weights: Vec<C64>,
+    window: Vec<f64>,
+    causal: usize,
+}
+
+impl Inverse {
+    fn new(s: &GreenSettings) -> Self {
+        let n = s.n_fft();
+        let c2r = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+        let weights = (0..c2r.complex_len()).map(|k| s.weight(k)).collect();
+        let (inv_n, eta_dt, causal) = (1.0 / n as f64, s.eta() * s.dt, s.causal_len());
+        let window = (0..n)
+            .map(|m| {
+                let t = if m < causal {
+                    m as f64
+                } else {
+                    m as f64 - n as f64
+                };
+                inv_n * (eta_dt * t).exp()
+            })
+            .collect();
+        Self {
+            c2r,
+            weights,
+            window,
+            causal,
+        }
     }
-    spec[0].im = 0.0;
-    let last = spec.len() - 1;
-    spec[last] = C64::new(0.0, 0.0);
-    let mut out = c2r.make_output_vec();
-    c2r.process(&mut spec, &mut out)
-        .map_err(|e| Error::Numerical(format!("inverse FFT: {e}")))?;
-    let (inv_n, eta_dt, causal) = (1.0 / n as f64, s.eta() * s.dt, s.causal_len());
-    for (m, v) in out.iter_mut().enumerate() {
-        let t = if m < causal {
-            m as f64
-        } else {
-            m as f64 - n as f64
-        };
-        *v *= inv_n * (eta_dt * t).exp();
+
+    /// $h(m)$ from receptances at the complex frequencies `s.omega(k)` (k < n_freq, zero
+    /// above): real inverse FFT of `alpha[k]·weight(k)`, scaled by 1/N, times $e^{\eta t}$
+    /// (t taken negative in the last quarter of the period), precursor added at t = 0.
+    fn apply(&self, alpha: &[C64]) -> Result<Vec<f64>> {
+        let mut spec = self.c2r.make_input_vec();
+        for ((x, a), w) in spec.iter_mut().zip(alpha).zip(&self.weights) {
+            *x = *a * *w;
+        }
+        spec[0].im = 0.0;
+        let last = spec.len() - 1;
+        spec[last] = C64::new(0.0, 0.0);
+        let mut out = self.c2r.make_output_vec();
+        self.c2r
+            .process(&mut spec, &mut out)
+            .map_err(|e| Error::Numerical(format!("inverse FFT: {e}")))?;
+        for (v, w) in out.iter_mut().zip(&self.window) {
+            *v *= w;
+        }
+        // The taper's small precursor (t < 0) is lumped at t = 0 rather than dropped, which
+        // keeps the static sum and the low-frequency content of the causal function.
+        let precursor: f64 = out[self.causal..].iter().sum();
+        out[0] += precursor;
+        Ok(out)
     }
-    // The taper's small precursor (t < 0) is lumped at t = 0 rather than dropped, which
-    // keeps the static sum and the low-frequency content of the causal function.
-    let precursor: f64 = out[causal..].iter().sum();
-    out[0] += precursor;
-    Ok(out)
 }
 
 /// First lag at which a contact at speed ≤ v_max can be within one element of offset r.
@@ -551,6 +582,7 @@ fn columns(
 type Stored = Vec<(usize, usize, (f32, Vec<i16>))>;
 
 fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
+    let inv = Inverse::new(s);
     let h = t.element_length;
     let i0 = t.nearest_node(s.x_min);
     let i1 = t.nearest_node(s.x_max);
@@ -572,14 +604,14 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
         .par_iter()
         .map(|&j| -> Result<(usize, f64)> {
             let cols = columns(t, s, &[j], r_probe)?;
-            let g0 = inverse(s, &cols[0][r_probe])?;
+            let g0 = inv.apply(&cols[0][r_probe])?;
             let (e_pt, _) = energies(&g0, s);
             let limit = s.energy_tolerance * e_pt;
             let mut r_used = 0;
             let mut left = 0.0f64;
             for (ri, col) in cols[0].iter().enumerate() {
                 let r = ri as isize - r_probe as isize;
-                let g = inverse(s, col)?;
+                let g = inv.apply(col)?;
                 let (_, tail) = energies(&g, s);
                 let c = cone_start(r, s, h).min(half);
                 if tail[c] > limit {
@@ -612,7 +644,7 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
             let mut statics = Vec::with_capacity(chunk.len());
             let (mut left, mut acausal, mut stat_err) = (0.0f64, 0.0f64, 0.0f64);
             for (col, &j) in cols.iter().zip(chunk.iter()) {
-                let g0 = inverse(s, &col[r_max])?;
+                let g0 = inv.apply(&col[r_max])?;
                 let (e_pt, _) = energies(&g0, s);
                 let limit = s.energy_tolerance * e_pt;
                 let dof = t.w_dof[j].expect("interior node");
@@ -621,7 +653,7 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
                 let mut fns = Vec::new();
                 for (ri, spec) in col.iter().enumerate() {
                     let r = ri as isize - r_max as isize;
-                    let g = inverse(s, spec)?;
+                    let g = inv.apply(spec)?;
                     let (_, tail) = energies(&g, s);
                     acausal = acausal.max(
                         noncausal(&g, s) * g.iter().map(|v| v * v).sum::<f64>()

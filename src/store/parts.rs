@@ -139,10 +139,11 @@ impl PartScan {
             .all(|(_, _, mtime)| mtime.elapsed().is_ok_and(|age| age >= STALE_TEMP_AGE))
     }
 
-    /// True when the incomplete part `job_id` has its runs file but no force file: a writer
-    /// renames the runs file (the commit marker) after the force file, so this is not a
-    /// write in progress but what is left of a part consumed (its force file deleted) while
-    /// a second writer of the same job replaced its other files; the job is in the tables.
+    /// True when the incomplete part `job_id` has files but no force file: a writer renames
+    /// the force file first and the runs file (the commit marker) last, so this is not a
+    /// write in progress but what is left of a part consumed (its files deleted one by one)
+    /// while a second writer of the same job replaced them (its later files, a pass-by
+    /// table or the runs file, land after the deletion); the job is in the tables.
     pub(crate) fn is_debris(&self, job_id: &str) -> bool {
         let files = self.files.get(job_id).map(Vec::as_slice).unwrap_or(&[]);
         let has = |table: &str| {
@@ -151,7 +152,7 @@ impl PartScan {
                     .is_some_and(|n| n.to_string_lossy().ends_with(&format!(".{table}.parquet")))
             })
         };
-        has("runs") && !has("force")
+        !files.is_empty() && !has("force")
     }
 }
 
