@@ -252,15 +252,6 @@ fn a_folder_of_profiles_is_an_axis_and_measured_profiles_wear_too() {
     assert!((depth - 1.5e-3).abs() < 1e-9, "{depth}");
 }
 
-fn python() -> Option<std::path::PathBuf> {
-    std::env::var_os("RAILIMPACT_PYTHON")
-        .map(Into::into)
-        .or_else(|| {
-            let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
-            p.exists().then_some(p)
-        })
-}
-
 #[test]
 fn a_sampled_study_runs_into_a_percentile_summary_that_numpy_agrees_with() {
     let tmp = tempfile::tempdir().unwrap();
@@ -347,7 +338,7 @@ green_duration_s = 0.1
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("runs.parquet"));
 
-    let Some(py) = python() else {
+    let Some(py) = common::python() else {
         if std::env::var("RAILIMPACT_SKIP_PYTHON").as_deref() == Ok("1") {
             eprintln!("SKIPPED: Python percentile check (RAILIMPACT_SKIP_PYTHON=1)");
             return;

@@ -4,6 +4,8 @@
 //! again from the tables alone → identical bytes), the committed schema files, and the
 //! Python read-back (pyarrow, polars, pandas, DuckDB) through `tests/python`.
 
+mod common;
+
 use std::collections::HashMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -755,17 +757,6 @@ fn results_md_documents_every_column() {
     }
 }
 
-fn python() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("RAILIMPACT_PYTHON") {
-        return Some(PathBuf::from(p));
-    }
-    let venv = std::env::var_os("RAILIMPACT_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo().join(".venv"));
-    let p = venv.join("bin/python");
-    p.exists().then_some(p)
-}
-
 /// The expected values of the study folder, as JSON for tests/python.
 fn expected_json(extra: &[ExtraColumn]) -> Value {
     let jobs: Vec<_> = (0..4).map(job).collect();
@@ -878,7 +869,7 @@ fn expected_json(extra: &[ExtraColumn]) -> Value {
 /// Writes a study folder and runs `pytest tests/python` on it with the venv's python.
 #[test]
 fn python_readers_see_the_documented_tables() {
-    let Some(py) = python() else {
+    let Some(py) = common::python() else {
         if std::env::var("RAILIMPACT_SKIP_PYTHON").as_deref() == Ok("1") {
             eprintln!("SKIPPED: Python read-back (RAILIMPACT_SKIP_PYTHON=1)");
             return;

@@ -5,8 +5,8 @@
 //!
 //! The study is the folder's own (`study.source.toml`, as for `status`), so the job order
 //! and extra columns are the run's; the consolidation is [`crate::store::consolidate`]
-//! under the folder's lock, skipped when nothing would change, followed by
-//! `summary.parquet` ([`crate::store::summary`]).
+//! under the folder's lock (which writes `summary.parquet` too), skipped when nothing would
+//! change.
 
 use std::path::Path;
 
@@ -27,7 +27,5 @@ pub fn consolidate_results(dir: &Path) -> Result<Option<ConsolidateReport>> {
     if !store::consolidation_needed(dir, &order)? {
         return Ok(None);
     }
-    let report = store::consolidate_locked(dir, &order, &super::job::extra_declarations(&jobs))?;
-    store::write_summary(dir)?;
-    Ok(Some(report))
+    store::consolidate_locked(dir, &order, &super::job::extra_declarations(&jobs)).map(Some)
 }

@@ -176,7 +176,6 @@ pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result
         let needed = store::consolidation_needed(out, &order)?;
         if needed {
             store::consolidate_locked(out, &order, &job::extra_declarations(jobs))?;
-            store::write_summary(out)?;
         }
         needed
     };

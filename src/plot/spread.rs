@@ -11,6 +11,7 @@
 //!   quasi-static: speed does not change it).
 
 use super::axis::Axis;
+use super::group::extra_text;
 use super::lines::{Layout, Line, LineFigure, Marker, Panel};
 use super::series::{extent, padded};
 use super::style;
@@ -48,15 +49,6 @@ pub fn sampled(rows: &[&RunRow]) -> bool {
         .any(|r| r.extra.iter().any(|(n, _)| n.ends_with(SAMPLE_SUFFIX)))
 }
 
-fn text(v: &ExtraValue) -> String {
-    match v {
-        ExtraValue::Float64(x) => format!("{x}"),
-        ExtraValue::Int64(i) => i.to_string(),
-        ExtraValue::Bool(b) => b.to_string(),
-        ExtraValue::Utf8(s) => s.clone(),
-    }
-}
-
 /// A run's value of a group column, as text.
 fn value(r: &RunRow, c: &str) -> String {
     match c {
@@ -69,7 +61,9 @@ fn value(r: &RunRow, c: &str) -> String {
             .extra
             .iter()
             .find(|(n, _)| n == c)
-            .map_or(String::from("—"), |(n, v)| format!("{n} = {}", text(v))),
+            .map_or(String::from("—"), |(n, v)| {
+                format!("{n} = {}", extra_text(v))
+            }),
     }
 }
 
@@ -111,8 +105,7 @@ pub fn ecdf(values: &[f64]) -> Vec<(f64, f64)> {
 
 /// The ECDF figure; Err: why it cannot be drawn.
 pub fn build_ecdf(ok: &[&RunRow]) -> Result<LineFigure, String> {
-    let all: Vec<RunRow> = ok.iter().map(|r| (*r).clone()).collect();
-    let columns = group_columns(&all);
+    let columns = group_columns(ok.iter().copied());
     let gs = groups(ok, &columns);
     let mut panels = Vec::new();
     type Get = fn(&RunRow) -> Option<f64>;
@@ -176,8 +169,7 @@ pub fn build_dip(ok: &[&RunRow]) -> Result<LineFigure, String> {
             "no run with both {SHIFT} (swept) and an effective dip angle (3-D crossing)"
         ));
     }
-    let all: Vec<RunRow> = with.iter().map(|r| (*r).clone()).collect();
-    let columns: Vec<String> = group_columns(&all)
+    let columns: Vec<String> = group_columns(with.iter().copied())
         .into_iter()
         .filter(|c| c != "speed_kmh")
         .collect();

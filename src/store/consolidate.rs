@@ -25,6 +25,8 @@
 //!   [`super::atomic::STALE_TEMP_AGE`] is deleted, and so are the files of a part without
 //!   its force file (left when a part was consumed while another writer of the same job
 //!   replaced it: [`super::parts::PartScan::is_debris`]).
+//! - **Summary.** With the tables in place, `summary.parquet` is written from the merged
+//!   runs rows ([`super::summary`]).
 //! - **Concurrency.** An exclusive lock on `<dir>/parts/.lock` ([`lock_results`], an
 //!   `O_EXCL` lock file with owner and heartbeat, safe on NFS: [`crate::io::lock`])
 //!   serialises consolidations of one folder (and the drawing of its figures); parts may
@@ -346,6 +348,7 @@ pub fn consolidate_locked(
         }
         p.commit()?;
     }
+    super::summary::write_summary(dir, &rows)?;
     sync_dir(dir);
     report.jobs = rows.len();
     crate::fault::point("consolidate.cleanup").map_err(|e| Error::io(&parts_dir, e))?;

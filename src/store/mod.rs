@@ -55,4 +55,4 @@ pub use schema::{
     force_schema, results_schema_json, runs_schema, spectra_schema, ColumnSpec, ExtraColumn,
     ValueType,
 };
-pub use summary::{write_summary, SUMMARY_FILE};
+pub use summary::SUMMARY_FILE;

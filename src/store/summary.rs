@@ -28,7 +28,6 @@ use std::sync::Arc;
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_schema::{Field, Schema, SchemaRef};
 
-use super::parts::read_consolidated_runs;
 use super::rows::{ExtraValue, JobStatus, RunRow};
 use super::schema::{col as spec, ColumnSpec, ValueType};
 use crate::{Error, Result};
@@ -187,7 +186,7 @@ fn same(a: &Option<ExtraValue>, b: &Option<ExtraValue>) -> bool {
 }
 
 /// The group columns of `rows` (module docs), in table order.
-pub fn group_columns(rows: &[RunRow]) -> Vec<String> {
+pub fn group_columns<'a>(rows: impl IntoIterator<Item = &'a RunRow>) -> Vec<String> {
     let mut extras: Vec<String> = Vec::new();
     for r in rows {
         for (n, _) in &r.extra {
@@ -366,11 +365,11 @@ pub fn summary_batch(columns: &[String], groups: &[Group]) -> Result<RecordBatch
     RecordBatch::try_new(schema, arrays).map_err(|e| Error::Store(format!("summary: {e}")))
 }
 
-/// Writes `<dir>/summary.parquet` from `<dir>/runs.parquet` (atomically; the caller holds
-/// the results folder's lock). Returns the number of groups.
-pub fn write_summary(dir: &Path) -> Result<usize> {
-    let rows = read_consolidated_runs(dir)?;
-    let (columns, groups) = summarise(&rows);
+/// Writes `<dir>/summary.parquet` of `rows`, the rows of `runs.parquet` (atomically; the
+/// consolidation calls it with the rows it has just written, under the folder's lock).
+/// Returns the number of groups.
+pub fn write_summary(dir: &Path, rows: &[RunRow]) -> Result<usize> {
+    let (columns, groups) = summarise(rows);
     let batch = summary_batch(&columns, &groups)?;
     super::parquet_io::write_file(&dir.join(SUMMARY_FILE), batch.schema(), &[batch])?;
     Ok(groups.len())

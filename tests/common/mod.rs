@@ -110,3 +110,16 @@ pub fn impact_record() -> railimpact::interaction::SimulationResult {
         ..Default::default()
     }
 }
+
+/// The Python of the Parquet read-back tests: `RAILIMPACT_PYTHON`, else the venv's
+/// (`RAILIMPACT_VENV`, default `.venv` of the repository) when it exists.
+pub fn python() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("RAILIMPACT_PYTHON") {
+        return Some(PathBuf::from(p));
+    }
+    let venv = std::env::var_os("RAILIMPACT_VENV")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv"));
+    let p = venv.join("bin/python");
+    p.exists().then_some(p)
+}
