@@ -163,6 +163,44 @@ fn moving_function_samples_the_stationary_set_along_the_path() {
     }
 }
 
+/// The moving function's rows are, bit for bit, the per-lag definition
+/// G(x_e, m) = h(x_e + sVmΔt, x_e, m) with the linear weight between offsets, plus the
+/// static remainder (the faster construction looks the stored functions up once per
+/// offset instead of once per lag).
+#[test]
+fn moving_function_rows_are_the_per_lag_definition_bit_for_bit() {
+    let (track, sim) = short();
+    let sg = set(&track, &sim);
+    for (v, sign) in [(27.7, 1.0), (55.5, -1.0), (sg.dx / (40.0 * sg.dt), 1.0)] {
+        let mg = MovingGreen::from_stationary(&sg, v, sign);
+        let step = sign * v * sg.dt / sg.dx;
+        for e in [0, sg.n_exc / 3, sg.n_exc - 1] {
+            let mut row: Vec<f64> = (0..sg.n_lags)
+                .map(|m| {
+                    let q = step * m as f64;
+                    let r0 = q.floor();
+                    let w = q - r0;
+                    let a = sg.value(e, r0 as isize, m);
+                    if w == 0.0 {
+                        a
+                    } else {
+                        a + w * (sg.value(e, r0 as isize + 1, m) - a)
+                    }
+                })
+                .collect();
+            let stored: f64 = (0..sg.n_lags).map(|m| sg.value(e, 0, m)).sum();
+            green::moving::add_static_remainder(&mut row, sg.static_point[e] - stored);
+            let got = &mg.rows[e * mg.n_lags..(e + 1) * mg.n_lags];
+            assert!(
+                got.iter()
+                    .zip(&row)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "row {e} at {v} m/s, sign {sign}"
+            );
+        }
+    }
+}
+
 #[test]
 fn the_set_does_not_depend_on_the_thread_count_and_round_trips_through_bytes() {
     let (track, sim) = short();

@@ -14,6 +14,8 @@
 //! time loop splits `z_r(n) = past(n) + G(x_n, 0)·F(n)`. Units: m/N. Rail displacement is
 //! positive downwards here (in the direction of the compressive contact force on the rail).
 
+use rayon::prelude::*;
+
 /// One moving Green's function per job (speed and direction), rows per excitation node.
 #[derive(Debug, Clone)]
 pub struct MovingGreen {
@@ -101,8 +103,7 @@ impl MovingGreen {
     /// static compliance in the limit V → 0.
     pub fn from_stationary(sg: &super::StationaryGreen, speed: f64, sign: f64) -> Self {
         let n_lags = sg.n_lags;
-        let tail =
-            |e: usize| sg.static_point[e] - (0..n_lags).map(|m| sg.value(e, 0, m)).sum::<f64>();
+        let tail = |e: usize| sg.point_remainder(e);
         if sg.uniform {
             let mut row: Vec<f64> = (0..n_lags).map(|m| sg.value(0, 0, m)).collect();
             add_static_remainder(&mut row, tail(0));
@@ -110,22 +111,14 @@ impl MovingGreen {
         }
         let mut rows = vec![0.0; sg.n_exc * n_lags];
         let step = sign * speed * sg.dt / sg.dx;
-        for e in 0..sg.n_exc {
-            let row = &mut rows[e * n_lags..(e + 1) * n_lags];
-            for (m, out) in row.iter_mut().enumerate() {
-                let q = step * m as f64;
-                let r0 = q.floor();
-                let w = q - r0;
-                let r0 = r0 as isize;
-                let a = sg.value(e, r0, m);
-                *out = if w == 0.0 {
-                    a
-                } else {
-                    a + w * (sg.value(e, r0 + 1, m) - a)
-                };
-            }
-            add_static_remainder(row, tail(e));
-        }
+        // Rows are independent: shared out over the pool (the same numbers whatever the
+        // thread count).
+        rows.par_chunks_mut(n_lags.max(1))
+            .enumerate()
+            .for_each(|(e, row)| {
+                sample_row(sg, e, step, row);
+                add_static_remainder(row, tail(e));
+            });
         Self {
             dt: sg.dt,
             n_lags,
@@ -138,6 +131,99 @@ impl MovingGreen {
                 sign,
             }),
         }
+    }
+}
+
+/// Row e of the moving function: `row[m] = a + w(b − a)` with a, b the stored functions of
+/// the response offsets r₀ = ⌊q⌋ and r₀ + 1 at lag m, q = step·m, w = q − r₀ (`step` =
+/// sVΔt/Δx, offsets per lag; zero where a function is not stored). The lags are taken in
+/// runs of constant r₀ (one offset every 1/|step| lags) and, within a run, in pieces where
+/// each function is stored or not, so that the inner loops are plain arithmetic on slices.
+/// The same operations on the same values as the formula lag by lag.
+fn sample_row(sg: &super::StationaryGreen, e: usize, step: f64, row: &mut [f64]) {
+    let n = row.len();
+    let mut m = 0;
+    while m < n {
+        let r0 = floor(step * m as f64);
+        let end = run_end(step, m, r0, n);
+        let (f0, f1) = (sg.function(e, r0), sg.function(e, r0 + 1));
+        let range = |f: &super::stationary::StoredFunction<'_>| (f.start, f.start + f.len());
+        let (a0, a1) = range(&f0);
+        let (b0, b1) = range(&f1);
+        // Cut the run where either function starts or ends.
+        let mut cuts = [m, end, a0, a1, b0, b1];
+        cuts.sort_unstable();
+        let r0f = r0 as f64;
+        for pair in cuts.windows(2) {
+            let (lo, hi) = (pair[0].clamp(m, end), pair[1].clamp(m, end));
+            if lo >= hi {
+                continue;
+            }
+            let out = &mut row[lo..hi];
+            let w = |k: usize| step * (lo + k) as f64 - r0f;
+            match (lo >= a0 && lo < a1, lo >= b0 && lo < b1) {
+                (true, true) => {
+                    let (da, db) = (&f0.data[lo - a0..hi - a0], &f1.data[lo - b0..hi - b0]);
+                    for (k, o) in out.iter_mut().enumerate() {
+                        let (a, b) = (da[k] as f64 * f0.scale, db[k] as f64 * f1.scale);
+                        *o = a + w(k) * (b - a);
+                    }
+                }
+                (true, false) => {
+                    let da = &f0.data[lo - a0..hi - a0];
+                    for (k, o) in out.iter_mut().enumerate() {
+                        let a = da[k] as f64 * f0.scale;
+                        *o = a + w(k) * (0.0 - a);
+                    }
+                }
+                (false, true) => {
+                    let db = &f1.data[lo - b0..hi - b0];
+                    for (k, o) in out.iter_mut().enumerate() {
+                        let b = db[k] as f64 * f1.scale;
+                        *o = 0.0 + w(k) * (b - 0.0);
+                    }
+                }
+                (false, false) => out.fill(0.0),
+            }
+        }
+        m = end;
+    }
+}
+
+/// The first lag after m (at most n) at which ⌊step·m'⌋ is no longer r₀: estimated from the
+/// real boundary, then made exact with the same floor as the lags use.
+fn run_end(step: f64, m: usize, r0: isize, n: usize) -> usize {
+    let same = |k: usize| floor(step * k as f64) == r0;
+    let guess = if step > 0.0 {
+        ((r0 + 1) as f64 / step).ceil()
+    } else if step < 0.0 {
+        (r0 as f64 / step).floor() + 1.0
+    } else {
+        n as f64
+    };
+    let mut c = if guess.is_finite() {
+        (guess.max(0.0) as usize).clamp(m + 1, n)
+    } else {
+        n
+    };
+    while c > m + 1 && !same(c - 1) {
+        c -= 1;
+    }
+    while c < n && same(c) {
+        c += 1;
+    }
+    c
+}
+
+/// ⌊q⌋ for |q| < 2⁶³ (the exact floor, without the library call that baseline x86-64
+/// makes for `f64::floor`).
+#[inline]
+fn floor(q: f64) -> isize {
+    let t = q as isize;
+    if (t as f64) > q {
+        t - 1
+    } else {
+        t
     }
 }
 
@@ -168,13 +254,20 @@ pub fn add_static_remainder(row: &mut [f64], remainder: f64) {
     }
     let m0 = m_e / 2;
     let len = (m_e - m0) as f64;
-    let b: Vec<f64> = (m0..m_e)
-        .map(|m| {
-            (std::f64::consts::PI * ((m - m0) as f64 + 0.5) / len)
-                .sin()
-                .powi(2)
-        })
-        .collect();
+    // sin²θ_k, θ_k = π(k + ½)/len, with the sines by rotation: four interleaved chains,
+    // each turned by 4π/len per step (a complex multiplication per lag instead of a sine;
+    // this runs for every row of every moving function).
+    const C: usize = 4;
+    let d = std::f64::consts::PI / len;
+    let (sd, cd) = (C as f64 * d).sin_cos();
+    let mut chains: [(f64, f64); C] = std::array::from_fn(|k| ((k as f64 + 0.5) * d).sin_cos());
+    let mut b = vec![0.0; m_e - m0];
+    for group in b.chunks_mut(C) {
+        for (v, (sn, cs)) in group.iter_mut().zip(chains.iter_mut()) {
+            *v = *sn * *sn;
+            (*sn, *cs) = (*sn * cd + *cs * sd, *cs * cd - *sn * sd);
+        }
+    }
     let total: f64 = b.iter().sum();
     for (v, bk) in row[m0..m_e].iter_mut().zip(&b) {
         *v += remainder * bk / total;

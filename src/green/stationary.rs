@@ -48,7 +48,8 @@
 //! static error $\max_j |\sum_m h_{jj} - \alpha_{jj}(0)|/\alpha_{jj}(0)$.
 
 use crate::study::SimulationConfig;
-use crate::track::{FeTrack, TrackModel};
+use crate::track::blocks::{Layout, LANES};
+use crate::track::{FeTrack, NodeBlocks, TrackModel, Transfers};
 use crate::{Error, Result};
 use num_complex::Complex64 as C64;
 use rayon::prelude::*;
@@ -57,7 +58,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Version of the serialised stationary set; bump when the bytes or their meaning change.
-pub const GREEN_FORMAT_VERSION: u32 = 3;
+pub const GREEN_FORMAT_VERSION: u32 = 4;
 
 /// Discretisation of the Green's functions (from `[simulation]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -263,6 +264,10 @@ pub struct StationaryGreen {
     pub info: GreenInfo,
     pub(crate) entries: Vec<Entry>,
     pub(crate) data: Vec<i16>,
+    /// $\alpha_{jj}(0) - \sum_m h_{jj}(m)$ per excitation: the static part the truncation
+    /// left out of each point function (derived from the rest when the set is made or
+    /// decoded; every moving function adds it back, [`super::MovingGreen`]).
+    pub(crate) point_remainder: Vec<f64>,
 }
 
 impl StationaryGreen {
@@ -292,7 +297,22 @@ impl StationaryGreen {
             info,
             entries,
             data,
+            point_remainder: Vec::new(),
         }
+        .with_remainders()
+    }
+
+    /// Fills [`Self::point_remainder`] from the stored point functions (summed in lag order).
+    fn with_remainders(mut self) -> Self {
+        self.point_remainder = (0..self.n_exc)
+            .map(|e| self.static_point[e] - self.function(e, 0).values().sum::<f64>())
+            .collect();
+        self
+    }
+
+    /// The static part left out of excitation e's point function (m/N).
+    pub fn point_remainder(&self, e: usize) -> f64 {
+        self.point_remainder[e]
     }
 
     /// Position of excitation node e (m).
@@ -375,7 +395,9 @@ impl StationaryGreen {
                         offset: 0,
                     }],
                     data,
-                })
+                    point_remainder: Vec::new(),
+                }
+                .with_remainders())
             }
             TrackModel::Fe(t) => compute_fe(t, s),
         }
@@ -383,11 +405,32 @@ impl StationaryGreen {
 }
 
 /// Tail energies over the causal part: `tail[m] = Σ_{causal > t ≥ m} g²`, and the total.
+/// The suffix sums run over the four quarters of the range at once (four independent
+/// chains of additions instead of one), each quarter then raised by the energy after it.
 fn energies(g: &[f64], s: &GreenSettings) -> (f64, Vec<f64>) {
+    const W: usize = 4;
     let n = s.causal_len();
     let mut tail = vec![0.0; n + 1];
-    for m in (0..n).rev() {
-        tail[m] = tail[m + 1] + g[m] * g[m];
+    let q = n.div_ceil(W);
+    let mut acc = [0.0f64; W];
+    for k in (0..q).rev() {
+        for (w, a) in acc.iter_mut().enumerate() {
+            let m = w * q + k;
+            if m < n {
+                *a += g[m] * g[m];
+                tail[m] = *a;
+            }
+        }
+    }
+    let mut after = 0.0;
+    for w in (0..W).rev() {
+        let (lo, hi) = ((w * q).min(n), ((w + 1) * q).min(n));
+        if w + 1 < W {
+            for t in &mut tail[lo..hi] {
+                *t += after;
+            }
+        }
+        after += acc[w];
     }
     (tail[0], tail)
 }
@@ -409,23 +452,31 @@ fn taper_start(c: usize, end: usize) -> usize {
     end - (end - c).div_ceil(4)
 }
 
-/// The end-taper weight at lag m ∈ [m₁, end) (module docs).
-fn taper_weight(m: usize, m1: usize, end: usize) -> f64 {
-    0.5 * (1.0 + (PI * ((m - m1) as f64 + 0.5) / (end - m1) as f64).cos())
+/// The end-taper weights of lags m₁ … end − 1 (module docs), ½(1 + cos θ_k) with
+/// θ_k = π(k + ½)/(end − m₁), the cosines by rotation (one complex multiplication per lag
+/// instead of a cosine; rounding grows by about 10⁻¹⁶ per lag).
+fn taper_weights(m1: usize, end: usize) -> impl Iterator<Item = f64> {
+    let d = PI / (end - m1) as f64;
+    let (sd, cd) = d.sin_cos();
+    let (mut s, mut c) = (0.5 * d).sin_cos();
+    (m1..end).map(move |_| {
+        let w = 0.5 * (1.0 + c);
+        (c, s) = (c * cd - s * sd, s * cd + c * sd);
+        w
+    })
 }
 
 /// `g[c..end]` with the end taper of the module docs.
 fn tapered(g: &[f64], c: usize, end: usize) -> Vec<f64> {
     let m1 = taper_start(c, end);
-    (c..end)
-        .map(|m| {
-            if m < m1 {
-                g[m]
-            } else {
-                g[m] * taper_weight(m, m1, end)
-            }
-        })
-        .collect()
+    let mut out = g[c..m1].to_vec();
+    out.extend(
+        g[m1..end]
+            .iter()
+            .zip(taper_weights(m1, end))
+            .map(|(v, w)| v * w),
+    );
+    out
 }
 
 /// Energy that the function stored on lags c … end − 1 with its end taper leaves out
@@ -433,8 +484,10 @@ fn tapered(g: &[f64], c: usize, end: usize) -> Vec<f64> {
 /// (`tail[m]` = Σ_{k ≥ m} g², [`energies`]).
 fn left_out(g: &[f64], tail: &[f64], c: usize, end: usize) -> f64 {
     let m1 = taper_start(c, end);
-    let taper: f64 = (m1..end)
-        .map(|m| (g[m] * (1.0 - taper_weight(m, m1, end))).powi(2))
+    let taper: f64 = g[m1..end]
+        .iter()
+        .zip(taper_weights(m1, end))
+        .map(|(v, w)| (v * (1.0 - w)).powi(2))
         .sum();
     taper + tail[end]
 }
@@ -547,35 +600,71 @@ fn cone_start(r: isize, s: &GreenSettings, h: f64) -> usize {
     (d / (s.max_speed * s.dt)).floor() as usize
 }
 
-/// Receptance columns for excitation nodes `exc`, responses at `exc ± r_max` nodes,
-/// for every frequency: `out[c][r + r_max][k]`.
+/// Receptance columns of unit vertical loads at rail nodes `loads`, responses at
+/// `load ± r` nodes, at every frequency: `out[load][r + d][k]` (zero off the track). One
+/// pair of sweeps per frequency serves every load ([`NodeBlocks::transfers`]); the
+/// frequencies are shared out in chunks so that no more than the columns are held.
 fn columns(
-    t: &FeTrack,
+    blocks: &NodeBlocks,
     s: &GreenSettings,
-    exc: &[usize],
-    r_max: usize,
+    loads: &[usize],
+    r: usize,
 ) -> Result<Vec<Vec<Vec<C64>>>> {
     let nf = s.n_freq();
-    let width = 2 * r_max + 1;
-    let zero = C64::new(0.0, 0.0);
-    let mut out = vec![vec![vec![zero; nf]; width]; exc.len()];
-    let mut b = vec![zero; t.ndof()];
-    let last_node = t.nodes_x.len() - 1;
-    for k in 0..nf {
-        let lu = t.factor_complex(s.omega(k))?;
-        for (c, &j) in exc.iter().enumerate() {
-            let lo_node = j.saturating_sub(r_max).max(1);
-            let lowest = t.w_dof[lo_node].expect("interior node");
-            lu.solve_unit_into(t.w_dof[j].expect("interior node"), lowest, &mut b);
-            for (ri, col) in out[c].iter_mut().enumerate() {
-                let node = j as isize + ri as isize - r_max as isize;
-                if node >= 1 && (node as usize) < last_node {
-                    col[k] = b[t.w_dof[node as usize].unwrap()];
-                }
+    let width = 2 * r + 1;
+    let lo = loads.iter().min().map_or(0, |j| (j - 1).saturating_sub(r));
+    let hi = loads.iter().max().map_or(0, |j| j - 1 + r);
+    let layout = blocks.layout(lo, hi);
+    let chunk = nf
+        .div_ceil(8 * rayon::current_num_threads().max(1))
+        .next_multiple_of(LANES);
+    let parts: Vec<Vec<Vec<Vec<C64>>>> = (0..nf)
+        .collect::<Vec<_>>()
+        .par_chunks(chunk)
+        .map(|ks| -> Result<Vec<Vec<Vec<C64>>>> {
+            let trs: Vec<Transfers> = ks
+                .iter()
+                .map(|&k| blocks.transfers(s.omega(k), &layout))
+                .collect::<Result<_>>()?;
+            let mut buf = Vec::new();
+            let mut part = vec![vec![Vec::with_capacity(ks.len()); width]; loads.len()];
+            for (c, &j) in loads.iter().enumerate() {
+                propagate(&trs, &layout, j - 1, r, &mut part[c], &mut buf);
+            }
+            Ok(part)
+        })
+        .collect::<Result<_>>()?;
+    let mut out = vec![vec![Vec::with_capacity(nf); width]; loads.len()];
+    for part in parts {
+        for (o, p) in out.iter_mut().zip(part) {
+            for (oc, pc) in o.iter_mut().zip(p) {
+                oc.extend_from_slice(&pc);
             }
         }
     }
     Ok(out)
+}
+
+/// Appends to `cols[r + d]` the response at block `jb + d` to a unit load at block `jb` for
+/// each frequency of `trs`, [`LANES`] frequencies at a time (the last group padded by
+/// repeating its last frequency, whose extra results are dropped).
+fn propagate(
+    trs: &[Transfers],
+    layout: &Layout,
+    jb: usize,
+    r: usize,
+    cols: &mut [Vec<C64>],
+    buf: &mut Vec<C64>,
+) {
+    let width = 2 * r + 1;
+    buf.resize(LANES * width, C64::new(0.0, 0.0));
+    for group in trs.chunks(LANES) {
+        let refs: [&Transfers; LANES] = std::array::from_fn(|g| &group[g.min(group.len() - 1)]);
+        Transfers::columns(&refs, layout, jb, r, buf);
+        for (d, c) in cols.iter_mut().enumerate() {
+            c.extend((0..group.len()).map(|g| buf[g * width + d]));
+        }
+    }
 }
 
 /// One excitation's stored functions: (offset index, first lag, values).
@@ -600,16 +689,17 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
             }]
         })
         .collect();
-    let probe_res: Vec<(usize, f64)> = probes
+    let blocks = NodeBlocks::new(t)?;
+    let probe_cols = columns(&blocks, s, &probes, r_probe)?;
+    let probe_res: Vec<(usize, f64)> = probe_cols
         .par_iter()
-        .map(|&j| -> Result<(usize, f64)> {
-            let cols = columns(t, s, &[j], r_probe)?;
-            let g0 = inv.apply(&cols[0][r_probe])?;
+        .map(|cols| -> Result<(usize, f64)> {
+            let g0 = inv.apply(&cols[r_probe])?;
             let (e_pt, _) = energies(&g0, s);
             let limit = s.energy_tolerance * e_pt;
             let mut r_used = 0;
             let mut left = 0.0f64;
-            for (ri, col) in cols[0].iter().enumerate() {
+            for (ri, col) in cols.iter().enumerate() {
                 let r = ri as isize - r_probe as isize;
                 let g = inv.apply(col)?;
                 let (_, tail) = energies(&g, s);
@@ -623,62 +713,81 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
             Ok((r_used, left))
         })
         .collect::<Result<_>>()?;
+    drop(probe_cols);
     let r_max = probe_res.iter().map(|p| p.0).max().unwrap_or(0) + 1;
     let unstored_left = probe_res.iter().map(|p| p.1).fold(0.0, f64::max);
-    // Main pass, in chunks of excitations (one factorisation per frequency per chunk).
-    // About 16 excitations per chunk, the number of chunks a multiple of the threads so
-    // that the last round keeps every thread busy. Chunking does not change the numbers
-    // (each column is solved on its own), only how the work is shared.
-    const CHUNK: usize = 16;
-    let threads = rayon::current_num_threads().max(1);
-    let n_chunks = exc.len().div_ceil(CHUNK * threads) * threads;
-    let chunk = exc.len().div_ceil(n_chunks).max(1);
-    let chunks: Vec<&[usize]> = exc.chunks(chunk).collect();
-    type ChunkOut = (Vec<Stored>, Vec<f64>, f64, f64, f64);
-    let results: Vec<ChunkOut> = chunks
-        .par_iter()
-        .map(|chunk| -> Result<ChunkOut> {
-            let cols = columns(t, s, chunk, r_max)?;
-            let lu0 = t.factor(0.0)?;
-            let mut stored = Vec::with_capacity(chunk.len());
-            let mut statics = Vec::with_capacity(chunk.len());
-            let (mut left, mut acausal, mut stat_err) = (0.0f64, 0.0f64, 0.0f64);
-            for (col, &j) in cols.iter().zip(chunk.iter()) {
-                let g0 = inv.apply(&col[r_max])?;
-                let (e_pt, _) = energies(&g0, s);
-                let limit = s.energy_tolerance * e_pt;
-                let dof = t.w_dof[j].expect("interior node");
-                let a0 = lu0.solve_unit(dof)[dof].re;
-                statics.push(a0);
-                let mut fns = Vec::new();
-                for (ri, spec) in col.iter().enumerate() {
-                    let r = ri as isize - r_max as isize;
-                    let g = inv.apply(spec)?;
-                    let (_, tail) = energies(&g, s);
-                    acausal = acausal.max(
-                        noncausal(&g, s) * g.iter().map(|v| v * v).sum::<f64>()
-                            / e_pt.max(f64::MIN_POSITIVE),
-                    );
-                    let c = cone_start(r, s, h).min(half);
-                    if r != 0 && tail[c] <= limit {
-                        left = left.max(tail[c] / e_pt);
-                        continue;
-                    }
-                    let (kept, lost) = stored_part(&g, &tail, c, limit, half);
-                    left = left.max(lost / e_pt);
-                    if r == 0 {
-                        let sum: f64 = kept.iter().sum();
-                        stat_err = stat_err.max(((sum - a0) / a0).abs());
-                    }
-                    fns.push((ri, c, quantise(&kept)));
-                }
-                stored.push(fns);
-            }
-            Ok((stored, statics, left, acausal, stat_err))
-        })
+    // Main pass: the transfer matrices of the excitations' neighbourhood at every
+    // frequency (two sweeps per frequency, kept: ≈ 0.1 MB per frequency on the reference
+    // track), then each excitation's columns, transforms and truncation on its own. The
+    // numbers do not depend on how the work is shared.
+    let layout = blocks.layout((i0 - 1).saturating_sub(r_max), i1 - 1 + r_max);
+    let transfers: Vec<Transfers> = (0..s.n_freq())
+        .into_par_iter()
+        .map(|k| blocks.transfers(s.omega(k), &layout))
         .collect::<Result<_>>()?;
-    // Assemble in excitation order: the bytes do not depend on the thread count.
+    let statics_tr = blocks.transfers(C64::new(0.0, 0.0), &layout)?;
     let width = 2 * r_max + 1;
+    type ExcOut = (Stored, f64, f64, f64, f64);
+    let excitation = |j: usize, col: &[Vec<C64>]| -> Result<ExcOut> {
+        let zero = C64::new(0.0, 0.0);
+        let mut point = [zero];
+        statics_tr.column(&layout, j - 1, 0, &mut point);
+        let a0 = point[0].re;
+        let (mut left, mut acausal, mut stat_err) = (0.0f64, 0.0f64, 0.0f64);
+        let g0 = inv.apply(&col[r_max])?;
+        let (e_pt, _) = energies(&g0, s);
+        let limit = s.energy_tolerance * e_pt;
+        let mut fns = Vec::new();
+        for (ri, spec) in col.iter().enumerate() {
+            let r = ri as isize - r_max as isize;
+            let g = inv.apply(spec)?;
+            let (_, tail) = energies(&g, s);
+            acausal = acausal.max(
+                noncausal(&g, s) * g.iter().map(|v| v * v).sum::<f64>()
+                    / e_pt.max(f64::MIN_POSITIVE),
+            );
+            let c = cone_start(r, s, h).min(half);
+            if r != 0 && tail[c] <= limit {
+                left = left.max(tail[c] / e_pt);
+                continue;
+            }
+            let (kept, lost) = stored_part(&g, &tail, c, limit, half);
+            left = left.max(lost / e_pt);
+            if r == 0 {
+                let sum: f64 = kept.iter().sum();
+                stat_err = stat_err.max(((sum - a0) / a0).abs());
+            }
+            fns.push((ri, c, quantise(&kept)));
+        }
+        Ok((fns, a0, left, acausal, stat_err))
+    };
+    // Excitations in groups of EXC_GROUP: the transfers of LANES frequencies are read once
+    // from memory for the whole group (the set of every frequency is far larger than the
+    // caches), the group's spectra are the memory that work holds.
+    const EXC_GROUP: usize = 8;
+    let results: Vec<ExcOut> = exc
+        .par_chunks(EXC_GROUP)
+        .map(|group| -> Result<Vec<ExcOut>> {
+            let mut cols: Vec<Vec<Vec<C64>>> =
+                vec![vec![Vec::with_capacity(transfers.len()); width]; group.len()];
+            let mut buf = Vec::new();
+            for kc in transfers.chunks(LANES) {
+                for (col, &j) in cols.iter_mut().zip(group) {
+                    propagate(kc, &layout, j - 1, r_max, col, &mut buf);
+                }
+            }
+            group
+                .iter()
+                .zip(cols)
+                .map(|(&j, col)| excitation(j, &col))
+                .collect()
+        })
+        .collect::<Result<Vec<Vec<ExcOut>>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    drop(transfers);
+    // Assemble in excitation order: the bytes do not depend on the thread count.
     let mut entries = vec![
         Entry {
             start: 0,
@@ -694,25 +803,21 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
         ..GreenInfo::default()
     };
     let mut n_lags = 0;
-    let mut e = 0;
     let mut static_point = Vec::with_capacity(exc.len());
-    for (stored, statics, left, acausal, stat_err) in results {
-        static_point.extend(statics);
+    for (e, (fns, a0, left, acausal, stat_err)) in results.into_iter().enumerate() {
+        static_point.push(a0);
         info.energy_left_out = info.energy_left_out.max(left);
         info.noncausal_energy = info.noncausal_energy.max(acausal);
         info.static_error = info.static_error.max(stat_err);
-        for fns in stored {
-            for (ri, start, (scale, vals)) in fns {
-                entries[e * width + ri] = Entry {
-                    start: start as u32,
-                    len: vals.len() as u32,
-                    scale,
-                    offset: data.len() as u64,
-                };
-                n_lags = n_lags.max(start + vals.len());
-                data.extend_from_slice(&vals);
-            }
-            e += 1;
+        for (ri, start, (scale, vals)) in fns {
+            entries[e * width + ri] = Entry {
+                start: start as u32,
+                len: vals.len() as u32,
+                scale,
+                offset: data.len() as u64,
+            };
+            n_lags = n_lags.max(start + vals.len());
+            data.extend_from_slice(&vals);
         }
     }
     // Offsets of unstored functions follow the running offset, as the decoder computes them.
@@ -738,5 +843,68 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
         info,
         entries,
         data,
-    })
+        point_remainder: Vec::new(),
+    }
+    .with_remainders())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(n_fft: usize) -> GreenSettings {
+        GreenSettings {
+            dt: 1e-5,
+            period_s: n_fft as f64 * 1e-5,
+            cutoff_hz: 5000.0,
+            taper_start_hz: 4000.0,
+            energy_tolerance: 1e-4,
+            max_speed: 50.0,
+            x_min: 0.0,
+            x_max: 0.0,
+        }
+    }
+
+    /// The four-chain tail energies equal the one-chain reverse sums (to rounding), for
+    /// lengths that do and do not split evenly into quarters.
+    #[test]
+    fn tail_energies_equal_the_plain_reverse_sums() {
+        for n_fft in [16usize, 18, 22, 1000, 4002] {
+            let s = settings(n_fft);
+            let n = s.causal_len();
+            let g: Vec<f64> = (0..n_fft)
+                .map(|m| (-(m as f64) / 97.0).exp() * (m as f64 * 0.3).sin())
+                .collect();
+            let (total, tail) = energies(&g, &s);
+            let mut plain = vec![0.0; n + 1];
+            for m in (0..n).rev() {
+                plain[m] = plain[m + 1] + g[m] * g[m];
+            }
+            assert_eq!(tail.len(), n + 1);
+            assert_eq!(tail[n], 0.0);
+            for (a, b) in tail.iter().zip(&plain) {
+                assert!(
+                    (a - b).abs() <= 1e-14 * plain[0],
+                    "n_fft {n_fft}: {a} vs {b}"
+                );
+            }
+            assert!((total - plain[0]).abs() <= 1e-14 * plain[0]);
+        }
+    }
+
+    /// The rotated cosines of the end taper equal ½(1 + cos θ) of the formula.
+    #[test]
+    fn taper_weights_equal_the_formula() {
+        for (m1, end) in [(0usize, 1usize), (3, 7), (100, 5760)] {
+            let w: Vec<f64> = taper_weights(m1, end).collect();
+            assert_eq!(w.len(), end - m1);
+            for (k, v) in w.iter().enumerate() {
+                let want = 0.5 * (1.0 + (PI * (k as f64 + 0.5) / (end - m1) as f64).cos());
+                assert!(
+                    (v - want).abs() < 1e-12,
+                    "({m1}, {end}) k {k}: {v} vs {want}"
+                );
+            }
+        }
+    }
 }

@@ -16,12 +16,30 @@
 //! q = N − n + 1 … N − n + M − 1, read forwards against a row read forwards. The row index
 //! e(j) changes only every Δx/(VΔt) steps (≈135 at 100 km/h, Δx = 75 mm, Δt = 20 µs), so
 //! the slice splits into a few runs of constant e, each two plain dot products over
-//! contiguous memory, written with eight independent accumulators so that they vectorise.
+//! contiguous memory.
+//!
+//! **Blocks of steps.** The past of the K = 8 steps n₀ … n₀ + 7 of a block splits into the
+//! sources before the block, known when the block starts, and the at most seven sources
+//! inside it:
+//!
+//! $$ \text{past}(n_0 + i) = \underbrace{\sum_{j < n_0} a_j R_{e_j}(n_0 + i - j) + b_j R_{e_j+1}(n_0 + i - j)}_{\text{older}_i}
+//!    + \sum_{n_0 \le j < n_0 + i} \big(a_j R_{e_j} + b_j R_{e_j+1}\big)(n_0 + i - j). $$
+//!
+//! The eight `older` sums are computed together when the block starts: for each source the
+//! eight lags it needs are consecutive in its row, so one pass over the rows serves eight
+//! steps (one vector multiply-add per source and two rows, where a step by itself would read
+//! the rows for one multiply-add each). The inner loop is plain arithmetic on arrays of eight,
+//! compiled twice: for the baseline x86-64 and with AVX, chosen at run time; both do the
+//! same IEEE operations in the same order (no fused multiply-add), so the results are the
+//! same bits on every machine and with any number of threads.
 //!
 //! Steps j < 0 are the lead-in of the static start: positions behind x_0 at the same speed,
 //! force F0 (docs/model.md §7).
 
 use crate::green::MovingGreen;
+
+/// Steps per block (module docs).
+const K: usize = 8;
 
 /// Force history and per-step row weights of one run.
 pub(crate) struct MovingConvolution<'a> {
@@ -38,6 +56,9 @@ pub(crate) struct MovingConvolution<'a> {
     runs: Vec<(usize, usize, usize)>,
     /// Whether the second row is ever used (not for a single-row Green's function).
     interpolate: bool,
+    /// First step of the block whose sums over the sources before it are `older`.
+    block_start: Option<usize>,
+    older: [f64; K],
 }
 
 impl<'a> MovingConvolution<'a> {
@@ -71,6 +92,8 @@ impl<'a> MovingConvolution<'a> {
             fb: vec![0.0; len],
             runs,
             interpolate,
+            block_start: None,
+            older: [0.0; K],
         }
     }
 
@@ -82,6 +105,9 @@ impl<'a> MovingConvolution<'a> {
     /// Records the force of step j (N).
     #[inline]
     pub fn set_force(&mut self, j: i64, force: f64) {
+        if self.block_start.is_some_and(|n0| j < n0 as i64) {
+            self.block_start = None;
+        }
         let q = self.q(j);
         let w = self.weight[q];
         self.fa[q] = (1.0 - w) * force;
@@ -110,77 +136,180 @@ impl<'a> MovingConvolution<'a> {
     }
 
     /// past(n) = Σ_{m=1}^{M−1} F_{n−m} G(x_{n−m}, m) (m): needs the forces of steps < n.
-    pub fn past(&self, n: usize) -> f64 {
+    /// The sums over the sources before n's block are kept for the block's other steps
+    /// (module docs); they are recomputed when a force before the block is set again.
+    pub fn past(&mut self, n: usize) -> f64 {
+        let n0 = n - n % K;
+        if self.block_start != Some(n0) {
+            self.older = self.older_sums(n0);
+            self.block_start = Some(n0);
+        }
         let nl = self.green.n_lags;
-        let qn = self.q(n as i64);
-        let (lo, hi) = (qn + 1, qn + nl);
         let rows = &self.green.rows;
-        let mut sum = 0.0;
+        let qn = self.q(n as i64);
+        let mut sum = self.older[n - n0];
+        // The sources n0 … n − 1 of the block, lags n − n0 … 1.
+        for lag in (1..=n - n0).rev().filter(|&m| m < nl) {
+            let q = qn + lag;
+            let e = self.row[q];
+            sum += self.fa[q] * rows[e * nl + lag];
+            if self.interpolate {
+                sum += self.fb[q] * rows[(e + 1) * nl + lag];
+            }
+        }
+        sum
+    }
+
+    /// `older[i]` = the part of past(n₀ + i) from the sources j < n₀ (module docs).
+    fn older_sums(&self, n0: usize) -> [f64; K] {
+        let nl = self.green.n_lags;
+        let qn = self.q(n0 as i64);
+        let rows = &self.green.rows;
+        // Source q (step N − q) is at lag q − qn + i of step n0 + i; lags ≥ M are zero.
+        let (lo, hi) = (qn + 1, qn + nl);
+        // Sources before `full` have all K lags inside the row.
+        let full = (qn + nl + 1).saturating_sub(K).max(lo);
+        let mut acc = [0.0f64; K];
         let first = self.runs.partition_point(|r| r.1 <= lo);
         for &(b, e_end, e) in &self.runs[first..] {
             if b >= hi {
                 break;
             }
             let (s, t) = (b.max(lo), e_end.min(hi));
-            let (m0, m1) = (s - qn, t - qn);
-            let r0 = &rows[e * nl + m0..e * nl + m1];
-            if self.interpolate {
-                let r1 = &rows[(e + 1) * nl + m0..(e + 1) * nl + m1];
-                sum += dot2(&self.fa[s..t], r0, &self.fb[s..t], r1);
+            let r0 = &rows[e * nl..(e + 1) * nl];
+            let r1 = if self.interpolate {
+                &rows[(e + 1) * nl..(e + 2) * nl]
             } else {
-                sum += dot(&self.fa[s..t], r0);
+                &rows[..0]
+            };
+            let u = t.min(full);
+            if s < u {
+                let m0 = s - qn;
+                let part = if self.interpolate {
+                    older_two_rows(&self.fa[s..u], &self.fb[s..u], &r0[m0..], &r1[m0..])
+                } else {
+                    older_one_row(&self.fa[s..u], &r0[m0..])
+                };
+                for (a, p) in acc.iter_mut().zip(part) {
+                    *a += p;
+                }
+            }
+            for q in s.max(full)..t {
+                for (i, a) in acc.iter_mut().enumerate() {
+                    let m = q - qn + i;
+                    if m < nl {
+                        *a += self.fa[q] * r0[m];
+                        if self.interpolate {
+                            *a += self.fb[q] * r1[m];
+                        }
+                    }
+                }
             }
         }
-        sum
+        acc
     }
 }
 
-/// Σ a_i b_i with eight accumulators.
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    debug_assert_eq!(a.len(), b.len());
-    let mut acc = [0.0f64; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
+/// `Σ_q a_q r[q + i] + b_q u[q + i]` for i = 0 … K − 1 (`r`, `u` at least K − 1 longer
+/// than `a`): the older sums of a run of sources on two rows, at run-time-chosen width.
+fn older_two_rows(a: &[f64], b: &[f64], r: &[f64], u: &[f64]) -> [f64; K] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (just checked).
+            return unsafe { older_two_rows_avx(a, b, r, u) };
         }
     }
-    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
+    older_two_rows_kernel(a, b, r, u)
 }
 
-/// Σ a_i r_i + b_i u_i with eight accumulators.
-#[inline]
-fn dot2(a: &[f64], r: &[f64], b: &[f64], u: &[f64]) -> f64 {
-    debug_assert!(a.len() == r.len() && b.len() == u.len() && a.len() == b.len());
-    let mut acc = [0.0f64; 8];
-    let (ca, cr, cb, cu) = (
-        a.chunks_exact(8),
-        r.chunks_exact(8),
-        b.chunks_exact(8),
-        u.chunks_exact(8),
-    );
-    let (ra, rr, rb, ru) = (
-        ca.remainder(),
-        cr.remainder(),
-        cb.remainder(),
-        cu.remainder(),
-    );
-    for (((x, y), v), w) in ca.zip(cr).zip(cb).zip(cu) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k] + v[k] * w[k];
+/// `Σ_q a_q r[q + i]` for i = 0 … K − 1: a single-row (lumped) Green's function.
+fn older_one_row(a: &[f64], r: &[f64]) -> [f64; K] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (just checked).
+            return unsafe { older_one_row_avx(a, r) };
         }
     }
-    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
-    for i in 0..ra.len() {
-        s += ra[i] * rr[i] + rb[i] * ru[i];
+    older_one_row_kernel(a, r)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn older_two_rows_avx(a: &[f64], b: &[f64], r: &[f64], u: &[f64]) -> [f64; K] {
+    older_two_rows_kernel(a, b, r, u)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn older_one_row_avx(a: &[f64], r: &[f64]) -> [f64; K] {
+    older_one_row_kernel(a, r)
+}
+
+/// The kernel of [`older_two_rows`]: even and odd sources in two sets of accumulators (two
+/// independent chains of additions), added at the end.
+#[inline(always)]
+fn older_two_rows_kernel(a: &[f64], b: &[f64], r: &[f64], u: &[f64]) -> [f64; K] {
+    let n = a.len();
+    assert!(b.len() == n && r.len() + 1 >= n + K && u.len() + 1 >= n + K);
+    let (mut even, mut odd) = ([0.0f64; K], [0.0f64; K]);
+    let mut q = 0;
+    while q + 1 < n {
+        let (x, y): (&[f64; K], &[f64; K]) = (
+            r[q..q + K].try_into().expect("K lags"),
+            u[q..q + K].try_into().expect("K lags"),
+        );
+        for i in 0..K {
+            even[i] += a[q] * x[i] + b[q] * y[i];
+        }
+        let (x, y): (&[f64; K], &[f64; K]) = (
+            r[q + 1..q + 1 + K].try_into().expect("K lags"),
+            u[q + 1..q + 1 + K].try_into().expect("K lags"),
+        );
+        for i in 0..K {
+            odd[i] += a[q + 1] * x[i] + b[q + 1] * y[i];
+        }
+        q += 2;
     }
-    s
+    if q < n {
+        for i in 0..K {
+            even[i] += a[q] * r[q + i] + b[q] * u[q + i];
+        }
+    }
+    for i in 0..K {
+        even[i] += odd[i];
+    }
+    even
+}
+
+/// The kernel of [`older_one_row`].
+#[inline(always)]
+fn older_one_row_kernel(a: &[f64], r: &[f64]) -> [f64; K] {
+    let n = a.len();
+    assert!(r.len() + 1 >= n + K);
+    let (mut even, mut odd) = ([0.0f64; K], [0.0f64; K]);
+    let mut q = 0;
+    while q + 1 < n {
+        let x: &[f64; K] = r[q..q + K].try_into().expect("K lags");
+        for i in 0..K {
+            even[i] += a[q] * x[i];
+        }
+        let x: &[f64; K] = r[q + 1..q + 1 + K].try_into().expect("K lags");
+        for i in 0..K {
+            odd[i] += a[q + 1] * x[i];
+        }
+        q += 2;
+    }
+    if q < n {
+        for i in 0..K {
+            even[i] += a[q] * r[q + i];
+        }
+    }
+    for i in 0..K {
+        even[i] += odd[i];
+    }
+    even
 }
 
 #[cfg(test)]
@@ -249,14 +378,75 @@ mod tests {
         }
     }
 
+    /// Recomputing a block after a force before it is set again, and calls out of order,
+    /// give the naive sum of the forces as they are then.
     #[test]
-    fn dots_handle_remainders() {
-        for n in 0..20 {
-            let a: Vec<f64> = (0..n).map(|i| i as f64 + 1.0).collect();
-            let b: Vec<f64> = (0..n).map(|i| 2.0 - i as f64 * 0.5).collect();
-            let want: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-            assert!((dot(&a, &b) - want).abs() < 1e-12);
-            assert!((dot2(&a, &b, &b, &a) - 2.0 * want).abs() < 1e-12);
+    fn blocks_follow_changed_forces_and_any_order() {
+        let g = green(30, 61);
+        let n_last = 90usize;
+        let x = move |j: i64| 0.1 + 700.0 * g.dt * j as f64;
+        let mut c = MovingConvolution::new(&g, n_last, x);
+        c.set_lead_in(3.0);
+        let f1 = |j: i64| 3.0 + (j as f64 * 0.21).cos();
+        for n in 0..=n_last {
+            c.set_force(n as i64, f1(n as i64));
+        }
+        let _ = c.past(50);
+        // A force before the cached block changes: the block must see it.
+        c.set_force(40, 100.0);
+        let f2 = |j: i64| {
+            if j == 40 {
+                100.0
+            } else if j < 0 {
+                3.0
+            } else {
+                f1(j)
+            }
+        };
+        for n in [51usize, 50, 13, 90, 47, 48, 0] {
+            let want = naive(&g, &f2, &x, n as i64);
+            let got = c.past(n);
+            assert!(
+                (got - want).abs() < 1e-12 * want.abs().max(1.0),
+                "n {n}: {got} vs {want}"
+            );
+        }
+    }
+
+    /// The kernels give the naive sums, and the AVX build the same bits as the baseline.
+    #[test]
+    fn kernels_match_naive_sums_and_each_other() {
+        for n in [0usize, 1, 2, 7, 8, 9, 33] {
+            let a: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 1.5).collect();
+            let b: Vec<f64> = (0..n).map(|i| 0.3 - (i as f64 * 0.2).cos()).collect();
+            let r: Vec<f64> = (0..n + K - 1).map(|i| 1.0 / (1.0 + i as f64)).collect();
+            let u: Vec<f64> = (0..n + K - 1).map(|i| (i as f64 * 1.3).sin()).collect();
+            let two = older_two_rows_kernel(&a, &b, &r, &u);
+            let one = older_one_row_kernel(&a, &r);
+            for i in 0..K {
+                let want2: f64 = (0..n).map(|q| a[q] * r[q + i] + b[q] * u[q + i]).sum();
+                let want1: f64 = (0..n).map(|q| a[q] * r[q + i]).sum();
+                assert!(
+                    (two[i] - want2).abs() < 1e-13 * (1.0 + want2.abs()),
+                    "n {n} i {i}"
+                );
+                assert!(
+                    (one[i] - want1).abs() < 1e-13 * (1.0 + want1.abs()),
+                    "n {n} i {i}"
+                );
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: AVX present (checked).
+                let (two_avx, one_avx) = unsafe {
+                    (
+                        older_two_rows_avx(&a, &b, &r, &u),
+                        older_one_row_avx(&a, &r),
+                    )
+                };
+                assert_eq!(two.map(f64::to_bits), two_avx.map(f64::to_bits));
+                assert_eq!(one.map(f64::to_bits), one_avx.map(f64::to_bits));
+            }
         }
     }
 }

@@ -3,12 +3,14 @@
 //! and the calibration of its fields against measured responses ([`calibrate`]).
 
 pub mod banded;
+pub mod blocks;
 pub mod calibrate;
 pub mod element;
 pub mod model;
 pub mod section;
 
 pub use banded::{BandLu, BandMatrix};
+pub use blocks::{Layout, NodeBlocks, Transfers};
 pub use element::RayleighTimoshenkoBeam;
 pub use model::{DiscreteSupport, FeTrack, LumpedTrack, TrackModel};
 pub use section::SectionShape;

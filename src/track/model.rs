@@ -278,6 +278,11 @@ impl FeTrack {
         })
     }
 
+    /// K, C and M.
+    pub(crate) fn matrices(&self) -> (&BandMatrix<f64>, &BandMatrix<f64>, &BandMatrix<f64>) {
+        (&self.k, &self.c, &self.m)
+    }
+
     /// The static stiffness matrix K (for tests and the static compliance).
     pub fn stiffness_matrix(&self) -> &BandMatrix<f64> {
         &self.k
