@@ -434,13 +434,27 @@ impl NoisePrep {
         hertz_stiffness_n_per_m: f64,
     ) -> Result<ImpactNoise> {
         check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
+        if !self.radiates() {
+            return Err(self.not_radiating());
+        }
+        let force = self.force_spectrum(result)?;
+        self.impact_of_spectrum(&force, hertz_stiffness_n_per_m)
+    }
+
+    /// As [`Self::impact`] from the record's force spectrum ([`Self::force_spectrum`]),
+    /// so that a job computes it once for the impact noise and the pass-by's envelopes.
+    pub fn impact_of_spectrum(
+        &self,
+        force: &Spectrum,
+        hertz_stiffness_n_per_m: f64,
+    ) -> Result<ImpactNoise> {
+        check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
         let Rail::Fe(source) = &self.rail else {
             return Err(self.not_radiating());
         };
-        let force = self.force_spectrum(result)?;
-        if !self.kernel.matches(&force) {
+        if !self.kernel.matches(force) {
             return impact_noise(&ImpactInputs {
-                force: &force,
+                force,
                 alpha_rail: &|w| source.receptance(w),
                 track: source,
                 wheel: &self.wheel,
@@ -448,11 +462,11 @@ impl NoisePrep {
                 setup: &self.setup,
             });
         }
-        let r = self.kernel.roughness(&force, hertz_stiffness_n_per_m)?;
-        let ex = self.excitation_levels(&force, &r);
+        let r = self.kernel.roughness(force, hertz_stiffness_n_per_m)?;
+        let ex = self.excitation_levels(force, &r);
         let parts = self
             .kernel
-            .pressure_parts(&force)
+            .pressure_parts(force)
             .expect("the FE kernel has gains");
         let energies = parts.map(|p| band_energies(&p, &self.setup.bands));
         let lv = |e: f64| level_db(e, self.setup.window, P_REF);

@@ -114,8 +114,20 @@ pub fn job_source(
     rolling: &RollingNoise,
 ) -> Result<PassBySource> {
     let force = prep.force_spectrum(result)?;
+    source_of_spectrum(prep, &force, result, impact, rolling)
+}
+
+/// As [`job_source`] with the record's force spectrum given (`prep.force_spectrum(result)`,
+/// the one `impact` was computed from).
+pub fn source_of_spectrum(
+    prep: &crate::noise::NoisePrep,
+    force: &crate::spectral::Spectrum,
+    result: &crate::interaction::SimulationResult,
+    impact: &ImpactNoise,
+    rolling: &RollingNoise,
+) -> Result<PassBySource> {
     let peak = peak_index(&result.force_n, result.static_load_n);
-    let envelopes = band_envelopes(&force, peak, &prep.setup.bands, STEP_S)?;
+    let envelopes = band_envelopes(force, peak, &prep.setup.bands, STEP_S)?;
     Ok(PassBySource::from_noise(
         impact,
         rolling,
