@@ -12,7 +12,7 @@ use railimpact::store::decode::{force_from_batch, runs_from_batch};
 use railimpact::store::parquet_io::{open, read, row_group_jobs};
 use railimpact::store::{
     ExtraValue, ForceRows, JobStatus, PassByRow, RunRow, FORCE_FILE, PASSBY_FILE,
-    PASSBY_HISTORY_FILE, RUNS_FILE,
+    PASSBY_HISTORY_FILE, RUNS_FILE, SPECTRA_FILE,
 };
 use railimpact::study::{expand, load_study, parse_study_str, LoadedStudy};
 mod common;
@@ -433,9 +433,9 @@ green_energy_tolerance = 1e-3
     );
     assert_eq!(timeless(runs(&a)), timeless(rows.clone()));
     assert_eq!(timeless(runs(&b)), timeless(runs(&a)));
-    // The default train's pass-by: 10 impacts and the pass-by row per job, the same bytes
-    // whatever the thread count.
-    for f in [PASSBY_FILE, PASSBY_HISTORY_FILE] {
+    // The noise spectra and the default train's pass-by (10 impacts and the pass-by row per
+    // job): the same bytes whatever the thread count.
+    for f in [SPECTRA_FILE, PASSBY_FILE, PASSBY_HISTORY_FILE] {
         assert_eq!(
             fs::read(a.join(f)).unwrap(),
             fs::read(b.join(f)).unwrap(),

@@ -142,15 +142,10 @@ pub(super) fn simulate_job(
     let noise = |e: crate::Error| format!("noise: {e}");
     let speed = params.motion.speed_m_per_s;
     let (spectra, impact_dba, rolling_dba, passby_source) = if a.noise.radiates() {
-        // One force spectrum for the impact noise and the pass-by's band envelopes.
-        let force = a.noise.force_spectrum(&result).map_err(noise)?;
-        let impact = a.noise.impact_of_spectrum(&force, k_h).map_err(noise)?;
-        let rolling = a.noise.rolling(speed).map_err(noise)?;
-        let rows = crate::noise::spectra_rows(&impact, Some(&rolling));
-        let source = passby::source_of_spectrum(&a.noise, &force, &result, &impact, &rolling)
-            .map_err(noise)?;
-        let dba = (Some(impact.overall_dba), Some(rolling.overall_dba));
-        (rows, dba.0, dba.1, Some((source, speed)))
+        let n = a.noise.job_noise(&result, k_h, speed).map_err(noise)?;
+        let rows = crate::noise::spectra_rows(&n.impact, Some(&n.rolling));
+        let dba = (Some(n.impact.overall_dba), Some(n.rolling.overall_dba));
+        (rows, dba.0, dba.1, Some((n.source, speed)))
     } else {
         let e = a.noise.excitation(&result, k_h).map_err(noise)?;
         (crate::noise::excitation_rows(&e), None, None, None)

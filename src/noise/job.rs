@@ -213,6 +213,15 @@ pub struct ImpactExcitation {
     pub roughness_db: Vec<f64>,
 }
 
+/// The noise of one job on a radiating track ([`NoisePrep::job_noise`]).
+#[derive(Debug, Clone)]
+pub struct JobNoise {
+    pub impact: ImpactNoise,
+    pub rolling: RollingNoise,
+    /// What the job's pass-by is built from.
+    pub source: super::passby::PassBySource,
+}
+
 /// Everything speed independent of the noise stage for a group of jobs (module doc).
 #[derive(Debug, Clone)]
 pub struct NoisePrep {
@@ -489,6 +498,30 @@ impl NoisePrep {
         }
         out.overall_dba = total_level_db(&out.pressure_a_db);
         Ok(out)
+    }
+
+    /// The noise of a job's record on a radiating (FE) track: the force spectrum once,
+    /// the impact noise from it, the rolling noise at `speed_m_s` (m/s) and the pass-by's
+    /// source (the band envelopes from the same spectrum). What the engine runs per job.
+    pub fn job_noise(
+        &self,
+        result: &SimulationResult,
+        hertz_stiffness_n_per_m: f64,
+        speed_m_s: f64,
+    ) -> Result<JobNoise> {
+        check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
+        if !self.radiates() {
+            return Err(self.not_radiating());
+        }
+        let force = self.force_spectrum(result)?;
+        let impact = self.impact_of_spectrum(&force, hertz_stiffness_n_per_m)?;
+        let rolling = self.rolling(speed_m_s)?;
+        let source = super::passby::source_of_spectrum(self, &force, result, &impact, &rolling)?;
+        Ok(JobNoise {
+            impact,
+            rolling,
+            source,
+        })
     }
 
     /// Rolling noise on the nominal track at speed V (m/s) (FE track).

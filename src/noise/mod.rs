@@ -52,7 +52,7 @@ pub mod wheel_modes;
 pub use decay::{ContinuousTrack, TrackPoint, TrackResponse};
 pub use impact::{impact_noise, ImpactInputs, ImpactNoise};
 pub use iso3095::{RoughnessSpectrum, ISO3095_LIMIT_DB, ISO3095_WAVELENGTHS_CM};
-pub use job::{job_wheel, ImpactExcitation, NoisePrep};
+pub use job::{job_wheel, ImpactExcitation, JobNoise, NoisePrep};
 pub use radiation::RadiationFamily;
 pub use rolling::{
     rolling_noise, rolling_noise_from_transfer, RollingInputs, RollingNoise, RollingTransfer,

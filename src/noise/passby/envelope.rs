@@ -20,6 +20,7 @@ use crate::spectral::fft::inverse_plan;
 use crate::spectral::{Spectrum, ThirdOctave};
 use crate::{Error, Result};
 use num_complex::Complex64 as C64;
+use rayon::prelude::*;
 
 /// One band's envelope: fractions of the band's impact energy per slot (they sum to one).
 #[derive(Debug, Clone, PartialEq)]
@@ -42,13 +43,15 @@ impl BandEnvelope {
 /// The envelopes per band of the force spectrum `force` (of a record whose impact moment is
 /// sample `peak_index`), binned to slots of `step_s`.
 ///
-/// What is the same for every band is done once: the slot of each sample, the inverse
-/// plan and its buffers. Per band only the bins with a non-zero weight are filled (the
-/// others are zero, as on the full grid), and each slot's squares are summed before one
-/// division by the band's total (the inverse's scale Δf cancels and is not applied). The
-/// per-band full-grid computation this replaced (`tests::band_envelopes_full_grid`: the
-/// weights mapped over every bin, [`Spectrum::inverse`], one division per sample) gives the
-/// same fractions to 1e-12 relative (a test), 3× slower.
+/// What is the same for every band is done once: the slot of each sample and the inverse
+/// plan. The bands run in parallel (each independent of the others, so the result does not
+/// depend on the thread count), each worker reusing its buffers from band to band. Per band
+/// only the bins with a non-zero weight are filled (the others are zero, as on the full
+/// grid), and each slot's squares are summed before one division by the band's total (the
+/// inverse's scale Δf cancels and is not applied). The per-band full-grid computation this
+/// replaced (`tests::band_envelopes_full_grid`: the weights mapped over every bin,
+/// [`Spectrum::inverse`], one division per sample) gives the same fractions to 1e-12
+/// relative (a test).
 pub fn band_envelopes(
     force: &Spectrum,
     peak_index: usize,
@@ -69,23 +72,23 @@ pub fn band_envelopes(
         (rel as f64 * force.dt / step_s).floor() as i64
     };
     let slots: Vec<i64> = (0..force.n).map(slot_of).collect();
-    let (lo, hi) = slots
-        .iter()
-        .fold((i64::MAX, i64::MIN), |(a, b), &s| (a.min(s), b.max(s)));
-    let width = if slots.is_empty() {
-        0
-    } else {
-        (hi - lo + 1) as usize
-    };
+    let lo = slots.iter().copied().min().unwrap_or(0);
+    let hi = slots.iter().copied().max().unwrap_or(-1);
+    let width = (hi - lo + 1) as usize;
+    // Each sample's slot from the first one.
+    let offsets: Vec<u32> = slots.iter().map(|s| (s - lo) as u32).collect();
+    drop(slots);
     let plan = inverse_plan(force.n);
     let zero = C64::new(0.0, 0.0);
-    let mut spec = vec![zero; nbins];
-    let mut x = plan.make_output_vec();
-    let mut scratch = plan.make_scratch_vec();
     let nyquist = (force.n % 2 == 0).then(|| nbins - 1);
+    // The bands are independent: in parallel, each worker with its own buffers.
+    let buffers = || {
+        let spec = vec![zero; nbins];
+        (spec, plan.make_output_vec(), plan.make_scratch_vec())
+    };
     bands
-        .iter()
-        .map(|b| {
+        .par_iter()
+        .map_init(buffers, |(spec, x, scratch), b| {
             let (f1, f2) = (b.lower_hz(), b.upper_hz());
             // The bins whose interval can overlap [f1, f2] (one bin of margin each side;
             // the overlap test below decides, as on the full grid).
@@ -103,15 +106,15 @@ pub fn band_envelopes(
             if let Some(last) = nyquist {
                 spec[last].im = 0.0;
             }
-            plan.process_with_scratch(&mut spec, &mut x, &mut scratch)
+            plan.process_with_scratch(spec, x, scratch)
                 .map_err(|e| Error::Numerical(format!("inverse FFT: {e}")))?;
             // The fractions do not depend on the scale of x: the inverse's factor Δf is
             // left out, and each slot's sum of squares is divided by the total once.
             let mut fractions = vec![0.0; width];
-            for (v, s) in x.iter().zip(&slots) {
-                fractions[(s - lo) as usize] += v * v;
+            for (v, j) in x.iter().zip(&offsets) {
+                fractions[*j as usize] += v * v;
             }
-            let energy: f64 = x.iter().map(|v| v * v).sum::<f64>();
+            let energy: f64 = fractions.iter().sum::<f64>();
             if !(energy > 0.0 && energy.is_finite()) {
                 return Ok(BandEnvelope::impulse());
             }

@@ -1,0 +1,276 @@
+//! One whole job on a warm cache (figures in benches/README.md, "One job"): the reference
+//! track, the 1-D crossing, Hertz, the rigid wheel, 100 km/h (18 001 steps), with the
+//! stages `engine::job::simulate_job` runs, in its order — the job's crossing and SI
+//! parameters, the moving Green's function, the time loop, the summary, the noise stage
+//! ([`NoisePrep::job_noise`]: force spectrum, impact and rolling noise, the pass-by's band
+//! envelopes), the pass-by and its rows, the force rows — and the writing of its part
+//! (five Parquet files, fsynced). What the group shares (the stationary Green's set, the
+//! noise stage's prep) is obtained once, outside the measurement, as the engine does.
+//!
+//! Beside it, the parts that are not the time loop, each against the code it replaced:
+//! the band envelopes per band on the full grid (as first written) and the part's files
+//! written one after the other.
+//!
+//! `cargo bench --bench job`; the Green's set comes from `$RAILIMPACT_CACHE` when set (a
+//! warm cache), else it is built once into a temporary one (~30 s).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use num_complex::Complex64 as C64;
+use railimpact::cache::Cache;
+use railimpact::green::{self, GreenSettings};
+use railimpact::interaction::{simulate, RunSummary, SimulationResult};
+use railimpact::noise::passby::{self, BandEnvelope, STEP_S};
+use railimpact::noise::{job_wheel, spectra_rows, NoisePrep};
+use railimpact::pipeline::{JobCrossing, JobParams};
+use railimpact::spectral::{Spectrum, ThirdOctave};
+use railimpact::store::parquet_io::StreamWriter;
+use railimpact::store::{self, ForceRows, JobStatus, PassByRows, RunRow, SpectrumRow};
+use railimpact::study::StudyFile;
+use railimpact::track::TrackModel;
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+/// The rows of a job, as the engine builds them (its summary in the runs row).
+struct Rows {
+    row: RunRow,
+    force: ForceRows,
+    spectra: Vec<SpectrumRow>,
+    passby: PassByRows,
+}
+
+fn run_row(study: &StudyFile, s: &RunSummary, impact: f64, rolling: f64) -> RunRow {
+    let f = study;
+    RunRow {
+        job_id: "bench0000000000".into(),
+        study: "bench".into(),
+        speed_kmh: f.vehicle.speed_kmh,
+        dip_angle_mrad: f.crossing.dip_angle_mrad,
+        r#move: f.vehicle.r#move.as_str().to_owned(),
+        wheel: f.vehicle.wheel.as_str().to_owned(),
+        contact: f.contact.model.as_str().to_owned(),
+        static_load_n: f.vehicle.static_load_kn * 1e3,
+        peak_force_n: Some(s.peak_force_n),
+        peak_force_ratio: Some(s.peak_force_ratio),
+        min_force_n: Some(s.min_force_n),
+        loss_of_contact: Some(s.loss_of_contact),
+        loss_of_contact_s: Some(s.loss_of_contact_s),
+        peak_position_m: Some(s.peak_position_m),
+        impact_noise_dba: Some(impact),
+        rolling_noise_dba: Some(rolling),
+        status: JobStatus::Ok,
+        error: None,
+        elapsed_s: 0.1,
+        model_version: railimpact::MODEL_VERSION.to_owned(),
+        warnings: String::new(),
+        effective_dip_angle_mrad: None,
+        extra: Vec::new(),
+    }
+}
+
+fn force_rows(r: &SimulationResult, every: usize) -> ForceRows {
+    let idx: Vec<usize> = (0..r.t_s.len()).step_by(every.max(1)).collect();
+    let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let patch = |v: &[f64]| {
+        idx.iter()
+            .map(|&i| (!v[i].is_nan()).then_some(v[i]))
+            .collect::<Vec<_>>()
+    };
+    ForceRows {
+        t_s: pick(&r.t_s),
+        x_m: pick(&r.x_m),
+        force_n: pick(&r.force_n),
+        force_wing_n: patch(&r.force_wing_n),
+        force_nose_n: patch(&r.force_nose_n),
+        wheel_z_m: pick(&r.wheel_z_m),
+        rail_z_m: pick(&r.rail_z_m),
+    }
+}
+
+/// The physics of one job (the stages of `engine::job::simulate_job`).
+fn job(
+    study: &StudyFile,
+    sg: &green::StationaryGreen,
+    prep: &NoisePrep,
+) -> (Rows, SimulationResult) {
+    let here = Path::new(".");
+    let crossing = JobCrossing::from_study(study, here, "bench").unwrap();
+    let params = JobParams::resolve(study, "bench").unwrap();
+    let moving = params.moving_green(sg);
+    let input = params
+        .simulation_input(&moving, &crossing.heights, "bench")
+        .unwrap();
+    let result = simulate(&input).unwrap();
+    let summary = RunSummary::from_result(&result);
+    let speed = params.motion.speed_m_per_s;
+    let n = prep
+        .job_noise(&result, params.hertz_stiffness_n_per_m, speed)
+        .unwrap();
+    let spectra = spectra_rows(&n.impact, Some(&n.rolling));
+    let train = study.train.resolve("bench").unwrap();
+    let pb = passby::pass_by(&n.source, &train, speed, &prep.setup).unwrap();
+    let rows = Rows {
+        row: run_row(study, &summary, n.impact.overall_dba, n.rolling.overall_dba),
+        force: force_rows(&result, study.simulation.output_every),
+        spectra,
+        passby: passby::passby_rows(&pb),
+    };
+    (rows, result)
+}
+
+fn write_part(dir: &Path, r: &Rows) {
+    store::write_job_part_with(dir, &r.row, &r.force, &r.spectra, &r.passby).unwrap();
+}
+
+/// A part written as before: each file created, fsynced and renamed in turn, the folder
+/// fsynced before the runs file and at the end.
+fn write_part_sequential(dir: &Path, r: &Rows) {
+    use store::encode::{force_batch, runs_batch, spectra_batch};
+    use store::passby::{passby_batch, passby_history_batch};
+    let id = &r.row.job_id;
+    let batches = [
+        force_batch(id, &r.force).unwrap(),
+        spectra_batch(id, &r.spectra).unwrap(),
+        passby_batch(id, &r.passby.events).unwrap(),
+        passby_history_batch(id, &r.passby.history).unwrap(),
+        runs_batch(std::slice::from_ref(&r.row), &[]).unwrap(),
+    ];
+    let parts = dir.join(store::parts::PARTS_DIR);
+    std::fs::create_dir_all(&parts).unwrap();
+    let tables = ["force", "spectra", "passby", "passby_history", "runs"];
+    for (table, batch) in tables.iter().zip(&batches) {
+        if *table == "runs" {
+            railimpact::io::atomic::sync_dir(&parts);
+        }
+        let path = store::parts::part_path(dir, id, table);
+        let mut w = StreamWriter::create(&path, batch.schema()).unwrap();
+        w.write(batch).unwrap();
+        w.finish().unwrap().commit().unwrap();
+    }
+    railimpact::io::atomic::sync_dir(&parts);
+}
+
+/// The band envelopes as first written: per band, the weights mapped over every bin,
+/// the full inverse, each sample's slot computed again, one division per sample.
+fn band_envelopes_full_grid(
+    force: &Spectrum,
+    peak_index: usize,
+    bands: &[ThirdOctave],
+    step_s: f64,
+) -> Vec<BandEnvelope> {
+    let df = force.df();
+    let n = force.n as i64;
+    bands
+        .iter()
+        .map(|b| {
+            let (f1, f2) = (b.lower_hz(), b.upper_hz());
+            let filtered = force.map(|k, _, v| {
+                let (lo, hi) = force.bin_interval_hz(k);
+                let overlap = (hi.min(f2) - lo.max(f1)).max(0.0);
+                if k == 0 || overlap == 0.0 {
+                    C64::new(0.0, 0.0)
+                } else {
+                    v * (overlap / df).sqrt()
+                }
+            });
+            let x = filtered.inverse().unwrap();
+            let energy: f64 = x.iter().map(|v| v * v).sum::<f64>();
+            let slot_of = |i: usize| {
+                let mut rel = i as i64 - peak_index as i64;
+                if rel >= n / 2 {
+                    rel -= n;
+                } else if rel < -n / 2 {
+                    rel += n;
+                }
+                (rel as f64 * force.dt / step_s).floor() as i64
+            };
+            let (lo, hi) = (0..x.len())
+                .map(slot_of)
+                .fold((i64::MAX, i64::MIN), |(a, b), s| (a.min(s), b.max(s)));
+            let mut fractions = vec![0.0; (hi - lo + 1) as usize];
+            for (i, v) in x.iter().enumerate() {
+                fractions[(slot_of(i) - lo) as usize] += v * v / energy;
+            }
+            BandEnvelope {
+                first_slot: lo,
+                fractions,
+            }
+        })
+        .collect()
+}
+
+fn whole_job(c: &mut Criterion) {
+    let here = Path::new(".");
+    let mut study = StudyFile::default();
+    study.vehicle.speed_kmh = 100.0;
+    let tmp = tempfile::tempdir().unwrap();
+    let cache_dir = std::env::var_os("RAILIMPACT_CACHE")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| tmp.path().join("cache"));
+    let cache = Cache::open(&cache_dir).unwrap();
+    let s = GreenSettings::from_simulation(&study.simulation);
+    let (sg, outcome) = green::load_or_build(&cache, &study.track, &s, here, "bench").unwrap();
+    let track = TrackModel::from_config(&study.track, here, "bench").unwrap();
+    let wheel = job_wheel(&study, None, "bench").unwrap();
+    let prep = NoisePrep::new(&study, &track, &wheel, here, "bench").unwrap();
+    let (rows, result) = job(&study, &sg, &prep);
+    eprintln!(
+        "Green's set {outcome}; 100 km/h: {} steps, {} force rows, {} spectra rows, {} pass-by slots",
+        result.t_s.len(),
+        rows.force.len(),
+        rows.spectra.len(),
+        rows.passby.history.time_s.len()
+    );
+    let out = tmp.path().join("out");
+
+    let mut g = c.benchmark_group("one job (reference track, 1-D crossing, 100 km/h)");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    g.bench_function("whole job, part written", |b| {
+        b.iter(|| {
+            let (rows, _) = job(&study, &sg, &prep);
+            write_part(&out, &rows);
+            black_box(rows.force.len())
+        })
+    });
+    let params = JobParams::resolve(&study, "bench").unwrap();
+    g.bench_function("moving Green's function", |b| {
+        b.iter(|| black_box(params.moving_green(&sg).n_lags))
+    });
+    let kh = params.hertz_stiffness_n_per_m;
+    let speed = params.motion.speed_m_per_s;
+    g.bench_function("noise stage (job_noise)", |b| {
+        b.iter(|| {
+            black_box(
+                prep.job_noise(&result, kh, speed)
+                    .unwrap()
+                    .impact
+                    .overall_dba,
+            )
+        })
+    });
+    let force = prep.force_spectrum(&result).unwrap();
+    let peak = passby::peak_index(&result.force_n, result.static_load_n);
+    let bands = &prep.setup.bands;
+    g.bench_function("band envelopes", |b| {
+        b.iter(|| black_box(passby::band_envelopes(&force, peak, bands, STEP_S).unwrap()))
+    });
+    g.bench_function("band envelopes, full grid per band (before)", |b| {
+        b.iter(|| black_box(band_envelopes_full_grid(&force, peak, bands, STEP_S)))
+    });
+    let n = prep.job_noise(&result, kh, speed).unwrap();
+    let train = study.train.resolve("bench").unwrap();
+    g.bench_function("pass-by and its rows", |b| {
+        b.iter(|| {
+            let pb = passby::pass_by(&n.source, &train, speed, &prep.setup).unwrap();
+            black_box(passby::passby_rows(&pb).history.time_s.len())
+        })
+    });
+    g.bench_function("part written", |b| b.iter(|| write_part(&out, &rows)));
+    g.bench_function("part written file after file (before)", |b| {
+        b.iter(|| write_part_sequential(&out, &rows))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, whole_job);
+criterion_main!(benches);
