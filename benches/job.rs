@@ -7,9 +7,8 @@
 //! (five Parquet files, fsynced). What the group shares (the stationary Green's set, the
 //! noise stage's prep) is obtained once, outside the measurement, as the engine does.
 //!
-//! Beside it, the parts that are not the time loop, each against the code it replaced:
-//! the band envelopes per band on the full grid (as first written) and the part's files
-//! written one after the other.
+//! Beside it, the parts of a job, and the band envelopes against the code they replaced
+//! (per band on the full grid, as first written).
 //!
 //! `cargo bench --bench job`; the Green's set comes from `$RAILIMPACT_CACHE` when set (a
 //! warm cache), else it is built once into a temporary one (~30 s).
@@ -23,9 +22,8 @@ use railimpact::noise::passby::{self, BandEnvelope, STEP_S};
 use railimpact::noise::{job_wheel, spectra_rows, NoisePrep};
 use railimpact::pipeline::{JobCrossing, JobParams};
 use railimpact::spectral::{Spectrum, ThirdOctave};
-use railimpact::store::parquet_io::StreamWriter;
 use railimpact::store::{self, ForceRows, JobStatus, PassByRows, RunRow, SpectrumRow};
-use railimpact::study::StudyFile;
+use railimpact::study::{CrossingKind, StudyFile};
 use railimpact::track::TrackModel;
 use std::hint::black_box;
 use std::path::Path;
@@ -122,34 +120,6 @@ fn write_part(dir: &Path, r: &Rows) {
     store::write_job_part_with(dir, &r.row, &r.force, &r.spectra, &r.passby).unwrap();
 }
 
-/// A part written as before: each file created, fsynced and renamed in turn, the folder
-/// fsynced before the runs file and at the end.
-fn write_part_sequential(dir: &Path, r: &Rows) {
-    use store::encode::{force_batch, runs_batch, spectra_batch};
-    use store::passby::{passby_batch, passby_history_batch};
-    let id = &r.row.job_id;
-    let batches = [
-        force_batch(id, &r.force).unwrap(),
-        spectra_batch(id, &r.spectra).unwrap(),
-        passby_batch(id, &r.passby.events).unwrap(),
-        passby_history_batch(id, &r.passby.history).unwrap(),
-        runs_batch(std::slice::from_ref(&r.row), &[]).unwrap(),
-    ];
-    let parts = dir.join(store::parts::PARTS_DIR);
-    std::fs::create_dir_all(&parts).unwrap();
-    let tables = ["force", "spectra", "passby", "passby_history", "runs"];
-    for (table, batch) in tables.iter().zip(&batches) {
-        if *table == "runs" {
-            railimpact::io::atomic::sync_dir(&parts);
-        }
-        let path = store::parts::part_path(dir, id, table);
-        let mut w = StreamWriter::create(&path, batch.schema()).unwrap();
-        w.write(batch).unwrap();
-        w.finish().unwrap().commit().unwrap();
-    }
-    railimpact::io::atomic::sync_dir(&parts);
-}
-
 /// The band envelopes as first written: per band, the weights mapped over every bin,
 /// the full inverse, each sample's slot computed again, one division per sample.
 fn band_envelopes_full_grid(
@@ -203,6 +173,7 @@ fn whole_job(c: &mut Criterion) {
     let here = Path::new(".");
     let mut study = StudyFile::default();
     study.vehicle.speed_kmh = 100.0;
+    study.crossing.kind = CrossingKind::Profile1d;
     let tmp = tempfile::tempdir().unwrap();
     let cache_dir = std::env::var_os("RAILIMPACT_CACHE")
         .map(std::path::PathBuf::from)
@@ -266,9 +237,6 @@ fn whole_job(c: &mut Criterion) {
         })
     });
     g.bench_function("part written", |b| b.iter(|| write_part(&out, &rows)));
-    g.bench_function("part written file after file (before)", |b| {
-        b.iter(|| write_part_sequential(&out, &rows))
-    });
     g.finish();
 }
 

@@ -26,7 +26,9 @@
 //!   checks the tabulated path against (to 1e-9 dB). A record whose grid differs (longer
 //!   than 2 s, another Δt) goes through [`impact_noise`] itself.
 //!
-//! **Per job** ([`NoisePrep::impact`], [`NoisePrep::rolling`]): the force record of the time
+//! **Per job** ([`NoisePrep::job_noise`]: [`NoisePrep::impact_of_spectrum`],
+//! [`NoisePrep::rolling`] and the pass-by's source from one force spectrum; or
+//! [`NoisePrep::impact`] from the record): the force record of the time
 //! loop, $F_d = F - F_0$, least-squares detrended, steep Tukey (α = 0.1), zero padded to
 //! 2 s (or left at its own length if longer), FFT → $F_k$; equivalent roughness
 //! $r_k = F_k\,(a_k + 1/k_H)$ (= $F_k/H_{rF}$); pressure parts $p_{x,k} = g_{x,k}F_k$; band

@@ -25,12 +25,11 @@ pub(crate) type OpenedFile = (PathBuf, u64, SystemTime);
 
 use super::decode::runs_from_batch;
 use super::encode::{force_batch, runs_batch, spectra_batch};
-use super::parquet_io::{open, open_file, read, read_from, Pending, StreamWriter};
+use super::parquet_io::{open, open_file, read, read_from, StreamWriter};
 use super::passby::{passby_batch, passby_history_batch, PassByRows};
 use super::rows::{ForceRows, JobStatus, RunRow, SpectrumRow};
 use crate::io::atomic::{remove_stale_temps, sync_dir, STALE_TEMP_AGE};
 use crate::{Error, Result};
-use arrow_array::RecordBatch;
 
 /// Folder of the parts inside a results folder.
 pub const PARTS_DIR: &str = "parts";
@@ -102,49 +101,18 @@ pub fn write_job_part_with(
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
         Err(e) => return Err(Error::io(&marker, e)),
     }
-    let (data, marker_batch) = batches.split_at(DATA_TABLES.len());
-    // The data files are written and fsynced at once, one thread each: concurrent fsyncs
-    // share the file system's journal commits (one after the other, each waited for its
-    // own: ≈ 4 ms apiece on the project's machine). None is renamed unless all four are
-    // complete.
-    let pending = std::thread::scope(|s| {
-        let writers: Vec<_> = DATA_TABLES
-            .iter()
-            .zip(data)
-            .map(|(table, batch)| s.spawn(move || write_pending(dir, &row.job_id, table, batch)))
-            .collect();
-        writers
-            .into_iter()
-            .map(|w| w.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect::<Vec<_>>()
-    });
-    let pending = pending.into_iter().collect::<Result<Vec<Pending>>>()?;
-    for p in pending {
-        p.commit()?;
+    for (table, batch) in TABLES.iter().zip(&batches) {
+        if *table == "runs" {
+            sync_dir(&parts); // data files durable before the marker appears
+        }
+        let path = part_path(dir, &row.job_id, table);
+        crate::fault::point(&format!("part.{table}")).map_err(|e| Error::io(&path, e))?;
+        let mut w = StreamWriter::create(&path, batch.schema())?;
+        w.write(batch)?;
+        w.finish()?.commit()?;
     }
-    // The data files' names durable before the marker appears; the marker's own file is
-    // written and fsynced meanwhile (under its temporary name, so nothing is visible yet).
-    let (synced, marker_file) = std::thread::scope(|s| {
-        let dir_sync = s.spawn(|| sync_dir(&parts));
-        let marker_file = write_pending(dir, &row.job_id, "runs", &marker_batch[0]);
-        (dir_sync.join(), marker_file)
-    });
-    if let Err(p) = synced {
-        std::panic::resume_unwind(p);
-    }
-    marker_file?.commit()?;
     sync_dir(&parts);
     Ok(())
-}
-
-/// One table of a part written and fsynced under its temporary name (after its fault
-/// point `part.<table>`).
-fn write_pending(dir: &Path, job_id: &str, table: &str, batch: &RecordBatch) -> Result<Pending> {
-    let path = part_path(dir, job_id, table);
-    crate::fault::point(&format!("part.{table}")).map_err(|e| Error::io(&path, e))?;
-    let mut w = StreamWriter::create(&path, batch.schema())?;
-    w.write(batch)?;
-    w.finish()
 }
 
 /// What is in `<dir>/parts/`.
