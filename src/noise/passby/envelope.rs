@@ -95,11 +95,12 @@ pub fn band_envelopes(
             let k0 = ((f1 / df).floor() as usize).saturating_sub(1).max(1);
             let k1 = ((f2 / df).ceil() as usize + 1).min(nbins.saturating_sub(1));
             spec.iter_mut().for_each(|v| *v = zero);
-            for k in k0..=k1 {
+            let bins = spec.iter_mut().zip(&force.values).enumerate();
+            for (k, (s, v)) in bins.take(k1 + 1).skip(k0) {
                 let (blo, bhi) = force.bin_interval_hz(k);
                 let overlap = (bhi.min(f2) - blo.max(f1)).max(0.0);
                 if overlap != 0.0 {
-                    spec[k] = force.values[k] * (overlap / df).sqrt();
+                    *s = v * (overlap / df).sqrt();
                 }
             }
             spec[0].im = 0.0;
