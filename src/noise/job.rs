@@ -26,7 +26,9 @@
 //!   checks the tabulated path against (to 1e-9 dB). A record whose grid differs (longer
 //!   than 2 s, another Δt) goes through [`impact_noise`] itself.
 //!
-//! **Per job** ([`NoisePrep::impact`], [`NoisePrep::rolling`]): the force record of the time
+//! **Per job** ([`NoisePrep::job_noise`]: [`NoisePrep::impact_of_spectrum`],
+//! [`NoisePrep::rolling`] and the pass-by's source from one force spectrum; or
+//! [`NoisePrep::impact`] from the record): the force record of the time
 //! loop, $F_d = F - F_0$, least-squares detrended, steep Tukey (α = 0.1), zero padded to
 //! 2 s (or left at its own length if longer), FFT → $F_k$; equivalent roughness
 //! $r_k = F_k\,(a_k + 1/k_H)$ (= $F_k/H_{rF}$); pressure parts $p_{x,k} = g_{x,k}F_k$; band
@@ -211,6 +213,15 @@ pub struct ImpactExcitation {
     pub force_db: Vec<f64>,
     /// Equivalent roughness (dB re 1 µm) over the averaging window.
     pub roughness_db: Vec<f64>,
+}
+
+/// The noise of one job on a radiating track ([`NoisePrep::job_noise`]).
+#[derive(Debug, Clone)]
+pub struct JobNoise {
+    pub impact: ImpactNoise,
+    pub rolling: RollingNoise,
+    /// What the job's pass-by is built from.
+    pub source: super::passby::PassBySource,
 }
 
 /// Everything speed independent of the noise stage for a group of jobs (module doc).
@@ -434,13 +445,27 @@ impl NoisePrep {
         hertz_stiffness_n_per_m: f64,
     ) -> Result<ImpactNoise> {
         check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
+        if !self.radiates() {
+            return Err(self.not_radiating());
+        }
+        let force = self.force_spectrum(result)?;
+        self.impact_of_spectrum(&force, hertz_stiffness_n_per_m)
+    }
+
+    /// As [`Self::impact`] from the record's force spectrum ([`Self::force_spectrum`]),
+    /// so that a job computes it once for the impact noise and the pass-by's envelopes.
+    pub fn impact_of_spectrum(
+        &self,
+        force: &Spectrum,
+        hertz_stiffness_n_per_m: f64,
+    ) -> Result<ImpactNoise> {
+        check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
         let Rail::Fe(source) = &self.rail else {
             return Err(self.not_radiating());
         };
-        let force = self.force_spectrum(result)?;
-        if !self.kernel.matches(&force) {
+        if !self.kernel.matches(force) {
             return impact_noise(&ImpactInputs {
-                force: &force,
+                force,
                 alpha_rail: &|w| source.receptance(w),
                 track: source,
                 wheel: &self.wheel,
@@ -448,11 +473,11 @@ impl NoisePrep {
                 setup: &self.setup,
             });
         }
-        let r = self.kernel.roughness(&force, hertz_stiffness_n_per_m)?;
-        let ex = self.excitation_levels(&force, &r);
+        let r = self.kernel.roughness(force, hertz_stiffness_n_per_m)?;
+        let ex = self.excitation_levels(force, &r);
         let parts = self
             .kernel
-            .pressure_parts(&force)
+            .pressure_parts(force)
             .expect("the FE kernel has gains");
         let energies = parts.map(|p| band_energies(&p, &self.setup.bands));
         let lv = |e: f64| level_db(e, self.setup.window, P_REF);
@@ -475,6 +500,30 @@ impl NoisePrep {
         }
         out.overall_dba = total_level_db(&out.pressure_a_db);
         Ok(out)
+    }
+
+    /// The noise of a job's record on a radiating (FE) track: the force spectrum once,
+    /// the impact noise from it, the rolling noise at `speed_m_s` (m/s) and the pass-by's
+    /// source (the band envelopes from the same spectrum). What the engine runs per job.
+    pub fn job_noise(
+        &self,
+        result: &SimulationResult,
+        hertz_stiffness_n_per_m: f64,
+        speed_m_s: f64,
+    ) -> Result<JobNoise> {
+        check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
+        if !self.radiates() {
+            return Err(self.not_radiating());
+        }
+        let force = self.force_spectrum(result)?;
+        let impact = self.impact_of_spectrum(&force, hertz_stiffness_n_per_m)?;
+        let rolling = self.rolling(speed_m_s)?;
+        let source = super::passby::source_of_spectrum(self, &force, result, &impact, &rolling)?;
+        Ok(JobNoise {
+            impact,
+            rolling,
+            source,
+        })
     }
 
     /// Rolling noise on the nominal track at speed V (m/s) (FE track).
