@@ -668,7 +668,10 @@ fn propagate(
 }
 
 /// One excitation's stored functions: (offset index, first lag, values).
-type Stored = Vec<(usize, usize, (f32, Vec<i16>))>;
+/// One excitation's stored functions: (offset index, first lag, scale, length) and their
+/// values one after the other (one allocation per excitation, returned to the system when
+/// the set is assembled).
+type Stored = (Vec<(usize, usize, f32, usize)>, Vec<i16>);
 
 fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
     let inv = Inverse::new(s);
@@ -737,15 +740,14 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
         let g0 = inv.apply(&col[r_max])?;
         let (e_pt, _) = energies(&g0, s);
         let limit = s.energy_tolerance * e_pt;
-        let mut fns = Vec::new();
+        let (mut fns, mut vals) = (Vec::new(), Vec::new());
         for (ri, spec) in col.iter().enumerate() {
             let r = ri as isize - r_max as isize;
             let g = inv.apply(spec)?;
             let (_, tail) = energies(&g, s);
-            acausal = acausal.max(
-                noncausal(&g, s) * g.iter().map(|v| v * v).sum::<f64>()
-                    / e_pt.max(f64::MIN_POSITIVE),
-            );
+            // (late/all)·all/e_pt of the report's definition, i.e. late/e_pt.
+            let late: f64 = g[s.causal_len()..].iter().map(|v| v * v).sum();
+            acausal = acausal.max(late / e_pt.max(f64::MIN_POSITIVE));
             let c = cone_start(r, s, h).min(half);
             if r != 0 && tail[c] <= limit {
                 left = left.max(tail[c] / e_pt);
@@ -757,9 +759,12 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
                 let sum: f64 = kept.iter().sum();
                 stat_err = stat_err.max(((sum - a0) / a0).abs());
             }
-            fns.push((ri, c, quantise(&kept)));
+            let (scale, q) = quantise(&kept);
+            fns.push((ri, c, scale, q.len()));
+            vals.extend_from_slice(&q);
         }
-        Ok((fns, a0, left, acausal, stat_err))
+        vals.shrink_to_fit();
+        Ok(((fns, vals), a0, left, acausal, stat_err))
     };
     // Excitations in groups of EXC_GROUP: the transfers of LANES frequencies are read once
     // from memory for the whole group (the set of every frequency is far larger than the
@@ -797,7 +802,7 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
         };
         exc.len() * width
     ];
-    let mut data = Vec::new();
+    let mut data = Vec::with_capacity(results.iter().map(|r| r.0 .1.len()).sum());
     let mut info = GreenInfo {
         energy_left_out: unstored_left,
         ..GreenInfo::default()
@@ -809,16 +814,19 @@ fn compute_fe(t: &FeTrack, s: &GreenSettings) -> Result<StationaryGreen> {
         info.energy_left_out = info.energy_left_out.max(left);
         info.noncausal_energy = info.noncausal_energy.max(acausal);
         info.static_error = info.static_error.max(stat_err);
-        for (ri, start, (scale, vals)) in fns {
+        let (fns, vals) = fns;
+        let mut at = data.len();
+        for (ri, start, scale, len) in fns {
             entries[e * width + ri] = Entry {
                 start: start as u32,
-                len: vals.len() as u32,
+                len: len as u32,
                 scale,
-                offset: data.len() as u64,
+                offset: at as u64,
             };
-            n_lags = n_lags.max(start + vals.len());
-            data.extend_from_slice(&vals);
+            at += len;
+            n_lags = n_lags.max(start + len);
         }
+        data.extend_from_slice(&vals);
     }
     // Offsets of unstored functions follow the running offset, as the decoder computes them.
     let mut offset = 0u64;
