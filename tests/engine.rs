@@ -7,12 +7,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use railimpact::cache::Cache;
-use railimpact::engine::{available_threads, run_study, RunOptions, RunReport};
+use railimpact::engine::{available_threads, plot_after_run, run_study, RunOptions, RunReport};
 use railimpact::store::decode::{force_from_batch, runs_from_batch};
 use railimpact::store::parquet_io::{open, read, row_group_jobs};
 use railimpact::store::{
     ExtraValue, ForceRows, JobStatus, PassByRow, RunRow, FORCE_FILE, PASSBY_FILE,
-    PASSBY_HISTORY_FILE, RUNS_FILE,
+    PASSBY_HISTORY_FILE, RUNS_FILE, SPECTRA_FILE, SUMMARY_FILE,
 };
 use railimpact::study::{expand, load_study, parse_study_str, LoadedStudy};
 mod common;
@@ -259,11 +259,41 @@ fn one_and_two_threads_give_the_same_tables() {
     let r1 = run(&loaded, &opts(&a, &cache(&tmp.path().join("ca")), 1));
     let r2 = run(&loaded, &opts(&b, &cache(&tmp.path().join("cb")), 2));
     assert_eq!((r1.ok, r2.ok), (6, 6));
-    assert_eq!(
-        fs::read(a.join(FORCE_FILE)).unwrap(),
-        fs::read(b.join(FORCE_FILE)).unwrap()
-    );
+    for table in [
+        FORCE_FILE,
+        SPECTRA_FILE,
+        PASSBY_FILE,
+        PASSBY_HISTORY_FILE,
+        SUMMARY_FILE,
+    ] {
+        assert!(
+            fs::read(a.join(table)).unwrap() == fs::read(b.join(table)).unwrap(),
+            "{table} differs between 1 and 2 threads"
+        );
+    }
     assert_eq!(timeless(runs(&a)), timeless(runs(&b)));
+    // The figures at the end of a run are drawn on the run's threads: the same files.
+    let plot_opts = railimpact::plot::PlotOptions {
+        cache_root: Some(tmp.path().join("ca")),
+    };
+    for (r, out) in [(&r1, &a), (&r2, &b)] {
+        assert!(plot_after_run(r, out, &plot_opts).unwrap().is_some());
+    }
+    let figures = |out: &Path| {
+        let mut f: Vec<(String, Vec<u8>)> = fs::read_dir(out.join("plots"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "png" || x == "svg"))
+            .map(|p| (p.display().to_string(), fs::read(&p).unwrap()))
+            .collect();
+        f.sort();
+        f.into_iter()
+            .map(|(p, bytes)| (Path::new(&p).file_name().unwrap().to_owned(), bytes))
+            .collect::<Vec<_>>()
+    };
+    let (fa, fb) = (figures(&a), figures(&b));
+    assert!(fa.len() >= 8, "{} figure files", fa.len());
+    assert!(fa == fb, "the figures differ between 1 and 2 threads");
     // Trailing runs from +L/2 towards −x.
     let f = forces(&a);
     assert!((f[1].1.x_m[0] - 0.5).abs() < 1e-12 && f[1].1.x_m[1] < f[1].1.x_m[0]);

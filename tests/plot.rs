@@ -380,6 +380,44 @@ fn svg_of(report: &PlotReport, name: &str) -> String {
     fs::read_to_string(&f.svg).unwrap()
 }
 
+/// Every file of the plots folder `dir`, by name, with its bytes.
+fn plot_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, fs::read(&p).unwrap())
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn one_and_two_threads_draw_the_same_files_and_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    synthetic_with(tmp.path(), Some(true));
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let report = pool.install(|| plot(tmp.path()));
+        (report, plot_files(&tmp.path().join("plots")))
+    };
+    let (one, files_one) = on(1);
+    let (two, files_two) = on(2);
+    assert!(one.figures.len() >= 15, "{}", one.summary());
+    // The figures, missing entries and notes in the same order, hence the same report.
+    assert_eq!(one, two);
+    let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&files_one), names(&files_two));
+    for ((name, a), (_, b)) in files_one.iter().zip(&files_two) {
+        assert!(a == b, "{name} differs between 1 and 2 threads");
+    }
+}
+
 #[test]
 fn a_complete_folder_gives_every_figure_at_its_stated_size() {
     let tmp = tempfile::tempdir().unwrap();

@@ -97,6 +97,8 @@ pub struct RunReport {
     /// Whether the tables were consolidated (rewritten) by this run: false when it ran
     /// nothing new (a finished study run again writes nothing).
     pub tables_written: bool,
+    /// Worker threads of the run (also those that draw its figures: [`plot_after_run`]).
+    pub threads: usize,
 }
 
 impl RunReport {
@@ -188,6 +190,7 @@ pub fn run_plan(loaded: &LoadedStudy, jobs: &[Job], opts: &RunOptions) -> Result
         elapsed_s: started.elapsed().as_secs_f64(),
         cache,
         tables_written,
+        threads,
     };
     if to_run.is_empty() && !tables_written && out.join("manifest.json").is_file() {
         return Ok(report); // a finished study run again: nothing to write
@@ -237,9 +240,9 @@ fn create_out_dir(out: &std::path::Path) -> Result<()> {
 }
 
 /// Draws the figures and `report.html` at the end of a run (`railimpact run` without
-/// `--no-plots`), under the results folder's lock like every plot
-/// ([`crate::plot::plot_results_with`]), so two runs into one folder take turns and the
-/// last draws every job. Skipped (None) when the run wrote no table and the report
+/// `--no-plots`) on a pool of the run's threads, under the results folder's lock like
+/// every plot ([`crate::plot::plot_results_with`]), so two runs into one folder take
+/// turns and the last draws every job. Skipped (None) when the run wrote no table and the report
 /// exists: a finished study run again writes nothing.
 pub fn plot_after_run(
     report: &RunReport,
@@ -252,7 +255,12 @@ pub fn plot_after_run(
     if !report.tables_written && existing.is_file() {
         return Ok(None);
     }
-    crate::plot::plot_results_with(out_dir, opts).map(Some)
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(report.threads.max(1))
+        .thread_name(|i| format!("railimpact-plot-{i}"))
+        .build()
+        .map_err(|e| Error::io("rayon thread pool", std::io::Error::other(e)))?;
+    pool.install(|| crate::plot::plot_results_with(out_dir, opts).map(Some))
 }
 
 /// Runs `to_run` on a pool of `threads` threads (nothing to run: no pool).

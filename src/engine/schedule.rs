@@ -23,13 +23,16 @@
 //!   re-entry, a deadlock). Each key is asked of the cache by exactly one task, so the
 //!   cache's own per-key lock is never contended either.
 //! - **Bounded memory.** At most `max_open` groups (built or being built, with jobs not
-//!   finished) are alive; the last job of a group opens the next group, and the group's
-//!   set is freed when its last job drops its `Arc`. With `max_open = threads + 1` the pool
-//!   stays busy even when every group has a single job.
+//!   finished) are alive; the last job of a group opens the next group. A Green's set is
+//!   kept between the groups that need it (they are adjacent), so it is read and decoded
+//!   once per run, not once per group, and freed when the last job of the last group
+//!   needing it drops its `Arc`. With `max_open = threads + 1` the pool stays busy even
+//!   when every group has a single job.
 //! - **Determinism.** A job's rows depend only on its parameters and its set (the set's
 //!   build is itself deterministic: `par_iter` collects in order), never on which thread
 //!   ran it or when; the tables are put in study order by consolidation.
 
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
@@ -59,7 +62,7 @@ pub(crate) struct Group<'a> {
 /// one Green's set together (stable).
 pub(crate) fn group_jobs<'a>(loaded: &LoadedStudy, jobs: &[&'a Job]) -> Vec<Group<'a>> {
     let mut groups: Vec<Group<'a>> = Vec::new();
-    let mut index: std::collections::HashMap<String, usize> = Default::default();
+    let mut index: HashMap<String, usize> = Default::default();
     for &job in jobs {
         let settings = GreenSettings::from_simulation(&job.file.simulation);
         match green::cache_inputs(&job.file.track, &settings, &loaded.dir) {
@@ -82,7 +85,7 @@ pub(crate) fn group_jobs<'a>(loaded: &LoadedStudy, jobs: &[&'a Job]) -> Vec<Grou
             }),
         }
     }
-    let mut first: std::collections::HashMap<String, usize> = Default::default();
+    let mut first: HashMap<String, usize> = Default::default();
     for (i, g) in groups.iter().enumerate() {
         if let Ok(k) = &g.key {
             first.entry(k.clone()).or_insert(i);
@@ -119,6 +122,10 @@ pub(crate) struct Scheduler<'a> {
     memory_hits: AtomicU64,
     write_error: Mutex<Option<Error>>,
     greens: GreenShare,
+    /// Per Green's set key: the groups that have not yet asked for the set.
+    pending: HashMap<String, AtomicUsize>,
+    /// The sets that groups still to come will ask for, kept alive between groups.
+    held: Mutex<HashMap<String, Arc<StationaryGreen>>>,
 }
 
 impl<'a> Scheduler<'a> {
@@ -129,6 +136,13 @@ impl<'a> Scheduler<'a> {
         progress: &'a Progress,
         groups: Vec<Group<'a>>,
     ) -> Self {
+        let mut pending: HashMap<String, AtomicUsize> = HashMap::new();
+        for k in groups.iter().filter_map(|g| g.key.as_ref().ok()) {
+            pending
+                .entry(k.clone())
+                .or_insert_with(|| AtomicUsize::new(0))
+                .fetch_add(1, Ordering::Relaxed);
+        }
         Self {
             loaded,
             cache,
@@ -141,6 +155,8 @@ impl<'a> Scheduler<'a> {
             memory_hits: AtomicU64::new(0),
             write_error: Mutex::new(None),
             greens: GreenShare::default(),
+            pending,
+            held: Mutex::default(),
         }
     }
 
@@ -199,6 +215,12 @@ impl<'a> Scheduler<'a> {
     fn obtain(&self, group: &Group) -> ArtifactsResult {
         let key = group.key.as_ref().map_err(Clone::clone)?;
         let job = group.jobs[0];
+        // The last group of its set lets the set go with its jobs; the others keep it for
+        // the groups still to come (otherwise read and decoded again by each).
+        let last = self
+            .pending
+            .get(key)
+            .is_none_or(|n| n.fetch_sub(1, Ordering::AcqRel) == 1);
         self.progress.building(true);
         let built = catch_unwind(AssertUnwindSafe(|| -> crate::Result<Artifacts> {
             let green = match self.greens.get(key) {
@@ -212,10 +234,16 @@ impl<'a> Scheduler<'a> {
                     sg
                 }
             };
+            if !last {
+                self.hold(key, Some(&green));
+            }
             let report = |line: &str| self.progress.header(line);
             artifacts::obtain_rest(self.loaded, self.cache, job, green, &report)
         }));
         self.progress.building(false);
+        if last {
+            self.hold(key, None);
+        }
         match built {
             Ok(Ok(a)) => Ok(Arc::new(a)),
             Ok(Err(e)) => Err(e.to_string()),
@@ -270,6 +298,15 @@ impl<'a> Scheduler<'a> {
         let counter = if failed { &self.failed } else { &self.ok };
         counter.fetch_add(1, Ordering::Relaxed);
         self.progress.job_done(job, &out.row);
+    }
+
+    /// Keeps `sg` alive as the set of `key` (None: lets it go).
+    fn hold(&self, key: &str, sg: Option<&Arc<StationaryGreen>>) {
+        let mut held = self.held.lock().unwrap_or_else(|e| e.into_inner());
+        match sg {
+            Some(sg) => held.insert(key.to_owned(), Arc::clone(sg)),
+            None => held.remove(key),
+        };
     }
 
     fn write_failed(&self) -> bool {

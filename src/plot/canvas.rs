@@ -1,10 +1,11 @@
 //! Rendering one figure to both files: `<stem>.png` (8-bit RGB, drawn by plotters'
 //! bitmap backend into memory and encoded with the `png` crate) and `<stem>.svg` (plotters'
-//! SVG backend), each written to a temporary name and renamed ([`crate::store::atomic`]),
-//! so a reader never sees half a figure. A figure is a [`Draw`] value: the same drawing
+//! SVG backend), each written to a temporary name, fsynced and renamed, so a reader never
+//! sees half a figure. A figure is a [`Draw`] value: the same drawing
 //! code runs on both backends.
 
 use std::fmt::Display;
+use std::fs::{self, OpenOptions};
 use std::io::Write;
 use std::path::Path;
 
@@ -12,7 +13,7 @@ use plotters::coord::Shift;
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
 
 use super::style;
-use crate::io::atomic::{write_atomic, write_text_atomic};
+use crate::io::atomic::temp_path;
 use crate::{Error, Result};
 
 /// Outcome of drawing: the reason as text when plotters fails (bad layout, font).
@@ -45,7 +46,9 @@ fn on<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &impl Draw) -> Draw
     root.present().map_err(fail)
 }
 
-/// Draws `fig` into `<dir>/<stem>.png` and `<dir>/<stem>.svg`.
+/// Draws `fig` into `<dir>/<stem>.png` and `<dir>/<stem>.svg`. Each file is written to
+/// a temporary name, fsynced and renamed ([`write_file`]); the caller fsyncs `dir` once
+/// after its last figure.
 pub fn render(fig: &impl Draw, dir: &Path, stem: &str) -> std::result::Result<(), RenderError> {
     if !style::ensure_fonts() {
         return Err(RenderError::Draw(
@@ -65,26 +68,44 @@ pub fn render(fig: &impl Draw, dir: &Path, stem: &str) -> std::result::Result<()
         fig,
     )
     .map_err(RenderError::Draw)?;
-    write_png(&dir.join(format!("{stem}.png")), (w, h), &rgb).map_err(RenderError::Io)?;
-    write_text_atomic(&dir.join(format!("{stem}.svg")), &svg).map_err(RenderError::Io)
+    let png_path = dir.join(format!("{stem}.png"));
+    let png = encode_png(&png_path, (w, h), &rgb).map_err(RenderError::Io)?;
+    write_file(&png_path, &png).map_err(RenderError::Io)?;
+    write_file(&dir.join(format!("{stem}.svg")), svg.as_bytes()).map_err(RenderError::Io)
 }
 
-/// Encodes an RGB buffer as a PNG file, atomically.
-pub fn write_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<()> {
+/// Encodes an RGB buffer as PNG bytes (8-bit RGB, adaptive filters, deflate level 1:
+/// about a quarter of the time of the default level 6 for 1.3 times the bytes, on
+/// figures that are mostly background; `path` names errors).
+pub fn encode_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<Vec<u8>> {
     let encode_err = |e: png::EncodingError| Error::Store(format!("{}: {e}", path.display()));
-    write_atomic(path, |file| {
-        let mut buf = std::io::BufWriter::new(file);
-        {
-            let mut enc = png::Encoder::new(&mut buf, w, h);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            enc.set_compression(png::Compression::Balanced);
-            let mut writer = enc.write_header().map_err(encode_err)?;
-            writer.write_image_data(rgb).map_err(encode_err)?;
-            writer.finish().map_err(encode_err)?;
-        }
-        buf.flush().map_err(|e| Error::io(path, e))?;
-        buf.into_inner()
-            .map_err(|e| Error::io(path, e.into_error()))
-    })
+    let mut out = Vec::with_capacity(rgb.len() / 8);
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_deflate_compression(png::DeflateCompression::Level(1));
+        let mut writer = enc.write_header().map_err(encode_err)?;
+        writer.write_image_data(rgb).map_err(encode_err)?;
+        writer.finish().map_err(encode_err)?;
+    }
+    Ok(out)
+}
+
+/// Writes `bytes` to a temporary name beside `path`, fsyncs it and renames it over `path`,
+/// so a reader sees the old file or the new one, whole; unlike [`crate::io::atomic::write_atomic`]
+/// the folder is not fsynced (the plot does that once, after its last figure).
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = temp_path(path);
+    let done = (|| {
+        let mut file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        drop(file);
+        fs::rename(&tmp, path)
+    })();
+    if done.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    done.map_err(|e| Error::io(path, e))
 }

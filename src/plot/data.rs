@@ -10,7 +10,10 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use crate::store::decode::{force_from_batch, spectra_from_batch};
-use crate::store::parquet_io::{metadata, read, row_group_jobs};
+use arrow_array::RecordBatch;
+use arrow_schema::SchemaRef;
+
+use crate::store::parquet_io::{metadata, open_meta, read_with, row_group_jobs_of, FileMeta};
 use crate::store::parts::read_consolidated_runs;
 use crate::store::{
     force_schema, spectra_schema, ForceRows, JobStatus, RunRow, SpectrumRow, FORCE_FILE, PARTS_DIR,
@@ -18,22 +21,35 @@ use crate::store::{
 use crate::store::{RUNS_FILE, SPECTRA_FILE};
 use crate::{Error, Result};
 
-/// `force.parquet` with the row groups of each job.
-pub struct ForceTable {
+/// A one-job-per-row-group table opened once: its footer and the row groups of each job.
+pub struct JobIndex {
     path: PathBuf,
+    meta: FileMeta,
     groups: HashMap<String, Vec<usize>>,
+    /// Job ids in row-group order (each once).
+    order: Vec<String>,
 }
 
-impl ForceTable {
-    /// Opens `path` and indexes its row groups by job.
+impl JobIndex {
+    /// Opens `path`, reads its footer and indexes its row groups by job.
     pub fn open(path: &Path) -> Result<Self> {
+        let meta = open_meta(path)?;
         let mut groups: HashMap<String, Vec<usize>> = HashMap::new();
-        for (i, id) in row_group_jobs(path)?.into_iter().enumerate() {
+        let mut order = Vec::new();
+        for (i, id) in row_group_jobs_of(meta.metadata(), path)?
+            .into_iter()
+            .enumerate()
+        {
+            if !groups.contains_key(&id) {
+                order.push(id.clone());
+            }
             groups.entry(id).or_default().push(i);
         }
-        Ok(ForceTable {
+        Ok(JobIndex {
             path: path.to_path_buf(),
+            meta,
             groups,
+            order,
         })
     }
 
@@ -42,13 +58,40 @@ impl ForceTable {
         self.groups.contains_key(job_id)
     }
 
+    /// The batches of `job_id` (None when the table has no rows of it), conformed to
+    /// `schema`; the footer is not read again.
+    pub fn batches(&self, job_id: &str, schema: &SchemaRef) -> Option<Result<Vec<RecordBatch>>> {
+        let groups = self.groups.get(job_id)?;
+        Some(read_with(
+            &self.path,
+            &self.meta,
+            Some(groups.clone()),
+            schema,
+        ))
+    }
+}
+
+/// `force.parquet` with the row groups of each job.
+pub struct ForceTable(JobIndex);
+
+impl ForceTable {
+    /// Opens `path` and indexes its row groups by job.
+    pub fn open(path: &Path) -> Result<Self> {
+        JobIndex::open(path).map(ForceTable)
+    }
+
+    /// True when the table holds rows of `job_id`.
+    pub fn has(&self, job_id: &str) -> bool {
+        self.0.has(job_id)
+    }
+
     /// The time history of `job_id` (empty when the table has none).
     pub fn job(&self, job_id: &str) -> Result<ForceRows> {
-        let Some(groups) = self.groups.get(job_id) else {
+        let Some(batches) = self.0.batches(job_id, &force_schema()) else {
             return Ok(ForceRows::default());
         };
         let mut out = ForceRows::default();
-        for b in read(&self.path, Some(groups.clone()), &force_schema())? {
+        for b in batches? {
             let r = force_from_batch(&b)?;
             out.t_s.extend(r.t_s);
             out.x_m.extend(r.x_m);
@@ -69,20 +112,21 @@ pub struct SpectraTable {
 }
 
 impl SpectraTable {
-    /// Reads the whole table at `path`.
+    /// Reads the whole table at `path` (its footer once).
     pub fn open(path: &Path) -> Result<Self> {
-        let ids = row_group_jobs(path)?;
+        let index = JobIndex::open(path)?;
         let mut jobs: HashMap<String, Vec<SpectrumRow>> = HashMap::new();
-        for (i, id) in ids.into_iter().enumerate() {
-            for b in read(path, Some(vec![i]), &spectra_schema())? {
-                jobs.entry(id.clone())
-                    .or_default()
-                    .extend(spectra_from_batch(&b)?);
+        for id in &index.order {
+            let rows = jobs.entry(id.clone()).or_default();
+            for b in index
+                .batches(id, &spectra_schema())
+                .unwrap_or(Ok(Vec::new()))?
+            {
+                rows.extend(spectra_from_batch(&b)?);
             }
         }
         Ok(SpectraTable { jobs })
     }
-
     /// The (band centre Hz, level dB) pairs of `quantity` for `job_id`, by band; empty when
     /// the job has none. Non-finite levels are kept (the figures skip them).
     pub fn levels(&self, job_id: &str, quantity: &str) -> Vec<(f64, f64)> {

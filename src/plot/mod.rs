@@ -66,6 +66,7 @@ pub mod speed_sweep;
 pub mod spread;
 mod stages;
 pub mod style;
+mod tasks;
 pub mod trajectory;
 
 use std::collections::HashSet;
@@ -73,10 +74,10 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use canvas::{render, Draw, RenderError};
 use data::Results;
 use group::{force_groups, moves, series_key, Varies};
 use speed_sweep::Metric;
+use tasks::Out;
 
 use crate::cache::Cache;
 use crate::store::{JobStatus, RunRow};
@@ -218,97 +219,61 @@ fn colour_key(r: &RunRow) -> String {
     series_key(&c)
 }
 
-/// Collects figures and missing entries while drawing.
-struct Out {
-    dir: PathBuf,
-    figures: Vec<Figure>,
-    missing: Vec<Missing>,
-}
-
-impl Out {
-    fn miss(&mut self, figure: impl Into<String>, reason: impl Into<String>) {
-        self.missing.push(Missing {
-            figure: figure.into(),
-            reason: reason.into(),
-        });
-    }
-
-    /// Renders `fig`; a drawing failure becomes a missing entry, an I/O failure an error.
-    fn draw(
-        &mut self,
-        fig: &impl Draw,
-        name: String,
-        title: String,
-        caption: String,
-        section: &'static str,
-    ) -> Result<()> {
-        match render(fig, &self.dir, &name) {
-            Ok(()) => {
-                self.figures.push(Figure {
-                    png: self.dir.join(format!("{name}.png")),
-                    svg: self.dir.join(format!("{name}.svg")),
-                    size: fig.size(),
-                    name,
-                    title,
-                    caption,
-                    section,
-                });
-                Ok(())
-            }
-            Err(RenderError::Draw(why)) => {
-                self.miss(title, format!("drawing failed: {why}"));
-                Ok(())
-            }
-            Err(RenderError::Io(e)) => Err(e),
-        }
-    }
-}
-
-fn force_figures(res: &Results, ok: &[&RunRow], colors: &Colors, out: &mut Out) -> Result<()> {
+/// One task per force group: reading its jobs' time histories, building and drawing.
+fn force_figures<'a>(res: &'a Results, ok: &[&'a RunRow], colors: &'a Colors, out: &mut Out<'a>) {
     let what = "contact force against position";
     let force = match &res.force {
         Ok(f) => f,
         Err(why) => {
             out.miss(what, format!("{why}: no time histories"));
-            return Ok(());
+            return;
         }
     };
     if ok.is_empty() {
         out.miss(what, "no ok job in runs.parquet");
-        return Ok(());
+        return;
     }
     let groups = force_groups(ok.iter().copied());
     let varies = Varies::of(ok.iter().copied());
-    for g in &groups {
-        let equal = groups
-            .iter()
-            .filter(|h| h.speed_kmh == g.speed_kmh && h.dip_angle_mrad == g.dip_angle_mrad)
-            .count();
-        let index = (equal > 1).then(|| {
-            groups
-                .iter()
-                .filter(|h| h.speed_kmh == g.speed_kmh && h.dip_angle_mrad == g.dip_angle_mrad)
-                .position(|h| std::ptr::eq(h, g))
-                .unwrap_or(0)
-        });
+    let stems: Vec<String> = groups
+        .iter()
+        .map(|g| {
+            let same = |h: &&group::ForceGroup| {
+                h.speed_kmh == g.speed_kmh && h.dip_angle_mrad == g.dip_angle_mrad
+            };
+            let index = (groups.iter().filter(same).count() > 1).then(|| {
+                groups
+                    .iter()
+                    .filter(same)
+                    .position(|h| std::ptr::eq(h, g))
+                    .unwrap_or(0)
+            });
+            g.stem(index)
+        })
+        .collect();
+    for (g, stem) in groups.into_iter().zip(stems) {
         let title = format!("Contact force: {}", g.title());
         if g.jobs.iter().all(|r| !force.has(&r.job_id)) {
             out.miss(title, "force.parquet has no rows for these jobs");
             continue;
         }
-        match force_history::build(g, force, varies, |r| colors.overlay(r)) {
-            Ok(fig) => {
-                let caption = format!(
-                    "Total vertical contact force against wheel position at {}; below, \
-                     where the wing rail and the crossing nose carry load.",
-                    g.title()
-                );
-                out.draw(&fig, g.stem(index), title, caption, SECTION_FORCE)?;
-            }
-            Err(why) => out.miss(title, why),
-        }
+        out.task(
+            move |s| match force_history::build(&g, force, varies, |r| colors.overlay(r)) {
+                Ok(fig) => {
+                    let caption = format!(
+                        "Total vertical contact force against wheel position at {}; below, \
+                         where the wing rail and the crossing nose carry load.",
+                        g.title()
+                    );
+                    s.draw(&fig, stem, title, caption, SECTION_FORCE)
+                }
+                Err(why) => {
+                    s.miss(title, why);
+                    Ok(())
+                }
+            },
+        );
     }
-    Ok(())
 }
 
 fn sweep_figure(
@@ -318,23 +283,20 @@ fn sweep_figure(
     ok: &[&RunRow],
     colors: &Colors,
     out: &mut Out,
-) -> Result<()> {
+) {
     if ok.is_empty() {
         out.miss(metric.title, "no ok job in runs.parquet");
-        return Ok(());
+        return;
     }
     match speed_sweep::build(metric, ok, |r| colors.series(r)) {
         Ok(fig) => out.draw(
-            &fig,
+            fig,
             stem.to_string(),
             metric.title.to_string(),
             caption.to_string(),
             SECTION_SPEED,
         ),
-        Err(why) => {
-            out.miss(metric.title, why);
-            Ok(())
-        }
+        Err(why) => out.miss(metric.title, why),
     }
 }
 
@@ -363,7 +325,8 @@ pub fn plot_results(dir: &Path) -> Result<PlotReport> {
     plot_results_with(dir, &PlotOptions::default())
 }
 
-/// [`plot_results`] with settings.
+/// [`plot_results`] with settings. The figures are drawn on the current rayon pool
+/// ([`tasks`]); the files and the report do not depend on its size.
 pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     // Under the results folder's lock (taken by every consolidation too): two writers of
     // one folder draw in turn, each from complete tables, and the last draws every job.
@@ -387,21 +350,21 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         .filter(|r| spread::first_draw(r))
         .collect();
     let colors = Colors::of(&ok);
-    let mut out = Out {
-        dir: plots_dir.clone(),
-        figures: Vec::new(),
-        missing: Vec::new(),
-    };
-    let mut notes = res.notes.clone();
+    let resolved = resolved::load(&res);
+    let root = opts.cache_root.clone().unwrap_or_else(Cache::default_root);
+    let mut out = Out::new(&plots_dir);
+    for n in &res.notes {
+        out.note(n.clone());
+    }
     if ok.len() < all_ok.len() {
-        notes.push(format!(
+        out.note(format!(
             "sampled axes: the figures but the spread ones show draw 0 of each sampled axis \
              ({} of {} ok runs); summary.parquet and the spread figures cover every draw",
             ok.len(),
             all_ok.len()
         ));
     }
-    force_figures(&res, &ok, &colors, &mut out)?;
+    force_figures(&res, &ok, &colors, &mut out);
     sweep_figure(
         &peak_ratio::METRIC,
         peak_ratio::STEM,
@@ -409,7 +372,7 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         &ok,
         &colors,
         &mut out,
-    )?;
+    );
     sweep_figure(
         &min_force::METRIC,
         min_force::STEM,
@@ -417,7 +380,7 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
         &ok,
         &colors,
         &mut out,
-    )?;
+    );
     if loss_duration::any_loss(ok.iter().copied()) {
         let m = &loss_duration::METRIC;
         sweep_figure(
@@ -427,11 +390,10 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
             &ok,
             &colors,
             &mut out,
-        )?;
+        );
     } else if !ok.is_empty() {
         out.miss(loss_duration::METRIC.title, "no job lost contact");
     }
-    let resolved = resolved::load(&res);
     let lumped_only = resolved.as_ref().is_ok_and(|rs| {
         !rs.jobs.is_empty()
             && rs
@@ -439,15 +401,14 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
                 .iter()
                 .all(|j| j.file.track.kind == TrackKind::Lumped)
     });
-    stages::spectrum_figures(&res, &ok, &colors, lumped_only, &mut out, &mut notes)?;
-    stages::noise_speed_figure(&ok, &colors, &mut out)?;
-    passby::draw(dir, &ok, &colors, &mut out, &mut notes)?;
-    stages::spread_figures(&all_ok, &mut out)?;
+    stages::spectrum_figures(&res, &ok, &colors, lumped_only, &mut out);
+    stages::noise_speed_figure(&ok, &colors, &mut out);
+    passby::draw(dir, &ok, &colors, &mut out);
+    stages::spread_figures(&all_ok, &mut out);
     match &resolved {
         Ok(rs) => {
-            let root = opts.cache_root.clone().unwrap_or_else(Cache::default_root);
-            stages::geometry_figures(&ok, rs, &root, &mut out, &mut notes)?;
-            stages::mobility_figure(rs, &root, &mut out, &mut notes)?;
+            stages::geometry_figures(&ok, rs, &root, &mut out);
+            stages::mobility_figure(rs, &root, &mut out);
         }
         Err(why) => {
             for figure in [trajectory::FIGURE, mobility::FIGURE, pressure_map::FIGURE] {
@@ -455,6 +416,10 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
             }
         }
     }
+    let (figures, missing, mut notes) = out.finish()?;
+    // Each figure file was fsynced and renamed into place; one fsync of the folder makes
+    // the renames durable.
+    crate::io::atomic::sync_dir(&plots_dir);
 
     let failed = res
         .runs
@@ -467,20 +432,19 @@ pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
             res.runs.len()
         ));
     }
-    let keep: HashSet<PathBuf> = out
-        .figures
+    let keep: HashSet<PathBuf> = figures
         .iter()
         .flat_map(|f| [f.png.clone(), f.svg.clone()])
         .collect();
     remove_stale(&plots_dir, &keep);
     let report = plots_dir.join(REPORT_FILE);
-    let html = report::html(&res, &out.figures, &out.missing, &notes);
+    let html = report::html(&res, &figures, &missing, &notes);
     crate::store::write_text_atomic(&report, &html)?;
     Ok(PlotReport {
         plots_dir,
         report,
-        figures: out.figures,
-        missing: out.missing,
+        figures,
+        missing,
         notes,
     })
 }

@@ -14,11 +14,12 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use super::axis::Axis;
+use super::data::JobIndex;
 use super::group::{moves, num, series_key, series_label, Varies};
 use super::lines::{panels_on, Layout, Line, LineFigure, Marker, Stroke};
 use super::series::{extent, padded, speeds_to_draw};
 use super::style;
-use crate::store::parquet_io::{read, row_group_jobs};
+use crate::store::parquet_io::read;
 use crate::store::passby::{
     passby_from_batch, passby_history_from_batch, passby_history_schema, passby_schema,
     PassByHistory, PassByRow, PASSBY_FILE, PASSBY_HISTORY_FILE,
@@ -41,7 +42,7 @@ with squares: the maximum of the rolling noise alone.";
 /// groups per job (read when a figure draws the job).
 pub struct PassByTables {
     events: HashMap<String, Vec<PassByRow>>,
-    history: Option<(std::path::PathBuf, HashMap<String, Vec<usize>>)>,
+    history: Option<JobIndex>,
 }
 
 impl PassByTables {
@@ -58,14 +59,7 @@ impl PassByTables {
                 events.entry(id).or_default().push(row);
             }
         }
-        let hpath = dir.join(PASSBY_HISTORY_FILE);
-        let history = row_group_jobs(&hpath).ok().map(|ids| {
-            let mut groups: HashMap<String, Vec<usize>> = HashMap::new();
-            for (i, id) in ids.into_iter().enumerate() {
-                groups.entry(id).or_default().push(i);
-            }
-            (hpath, groups)
-        });
+        let history = JobIndex::open(&dir.join(PASSBY_HISTORY_FILE)).ok();
         Ok(Self { events, history })
     }
 
@@ -87,15 +81,12 @@ impl PassByTables {
 
     /// The L_AF(t) history of `job_id` (None without one).
     pub fn history(&self, job_id: &str) -> Option<PassByHistory> {
-        let (path, groups) = self.history.as_ref()?;
+        let batches = self
+            .history
+            .as_ref()?
+            .batches(job_id, &passby_history_schema())?;
         let mut out = PassByHistory::default();
-        for b in read(
-            path,
-            Some(groups.get(job_id)?.clone()),
-            &passby_history_schema(),
-        )
-        .ok()?
-        {
+        for b in batches.ok()? {
             let h = passby_history_from_batch(&b).ok()?;
             out.time_s.extend(h.time_s);
             out.laf_dba.extend(h.laf_dba);
@@ -291,14 +282,13 @@ pub(super) fn draw(
     dir: &Path,
     ok: &[&RunRow],
     colors: &super::Colors,
-    out: &mut super::Out,
-    notes: &mut Vec<String>,
-) -> crate::Result<()> {
+    out: &mut super::tasks::Out,
+) {
     if ok.is_empty() {
         for f in [HISTORY_FIGURE, MAX_FIGURE] {
             out.miss(f, "no ok job in runs.parquet");
         }
-        return Ok(());
+        return;
     }
     let tables = match PassByTables::open(dir) {
         Ok(t) => t,
@@ -306,30 +296,29 @@ pub(super) fn draw(
             for f in [HISTORY_FIGURE, MAX_FIGURE] {
                 out.miss(f, why.clone());
             }
-            return Ok(());
+            return;
         }
     };
     let color = |r: &RunRow| colors.series(r);
     match history_figures(&tables, ok, &color) {
         Ok((figs, note)) => {
-            notes.extend(note);
+            if let Some(n) = note {
+                out.note(n);
+            }
             for (stem, title, caption, fig) in figs {
-                out.draw(&fig, stem, title, caption, super::SECTION_NOISE)?;
+                out.draw(fig, stem, title, caption, super::SECTION_NOISE);
             }
         }
         Err(why) => out.miss(HISTORY_FIGURE, why),
     }
     match max_figure(&tables, ok, &color) {
         Ok(fig) => out.draw(
-            &fig,
+            fig,
             MAX_STEM.into(),
             MAX_TITLE.into(),
             MAX_CAPTION.into(),
             super::SECTION_NOISE,
         ),
-        Err(why) => {
-            out.miss(MAX_FIGURE, why);
-            Ok(())
-        }
+        Err(why) => out.miss(MAX_FIGURE, why),
     }
 }

@@ -7,12 +7,15 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use super::data::Results;
 use super::group::num;
 use super::resolved::{distinct, labels, Resolved};
+use super::tasks::{Out, Sink};
 use super::{
     crossing, mobility, noise_speed, pressure_map, series, spectra, spread, style, trajectory,
-    Colors, Out, SECTION_GEOMETRY, SECTION_NOISE, SECTION_SPECTRA, SECTION_SPEED,
+    Colors, SECTION_GEOMETRY, SECTION_NOISE, SECTION_SPECTRA, SECTION_SPEED,
 };
 use crate::store::RunRow;
 use crate::study::ContactModel;
@@ -41,8 +44,7 @@ pub(super) fn spectrum_figures(
     colors: &Colors,
     lumped_only: bool,
     out: &mut Out,
-    notes: &mut Vec<String>,
-) -> Result<()> {
+) {
     for kind in [&spectra::FORCE, &spectra::ROUGHNESS, &spectra::NOISE] {
         if let Some(why) = spectra_reason(res, kind.quantity, lumped_only) {
             out.miss(kind.figure, why);
@@ -55,15 +57,16 @@ pub(super) fn spectrum_figures(
         }
         match spectra::plan(kind, ok, table, &|r| colors.series(r)) {
             Ok((plots, note)) => {
-                notes.extend(note);
+                if let Some(n) = note {
+                    out.note(n);
+                }
                 for p in plots {
-                    out.draw(&p.figure, p.stem, p.title, p.caption, section_of(kind))?;
+                    out.draw(p.figure, p.stem, p.title, p.caption, section_of(kind));
                 }
             }
             Err(why) => out.miss(kind.figure, why),
         }
     }
-    Ok(())
 }
 
 /// The report section of a spectrum kind: noise spectra under "Noise".
@@ -75,31 +78,28 @@ fn section_of(kind: &spectra::Kind) -> &'static str {
     }
 }
 
-pub(super) fn noise_speed_figure(ok: &[&RunRow], colors: &Colors, out: &mut Out) -> Result<()> {
+pub(super) fn noise_speed_figure(ok: &[&RunRow], colors: &Colors, out: &mut Out) {
     if ok.is_empty() {
         out.miss(noise_speed::FIGURE, "no ok job in runs.parquet");
-        return Ok(());
+        return;
     }
     match noise_speed::build(ok, &|r| colors.series(r)) {
         Ok(fig) => out.draw(
-            &fig,
+            fig,
             noise_speed::STEM.into(),
             noise_speed::TITLE.into(),
             noise_speed::CAPTION.into(),
             SECTION_NOISE,
         ),
-        Err(why) => {
-            out.miss(noise_speed::FIGURE, why);
-            Ok(())
-        }
+        Err(why) => out.miss(noise_speed::FIGURE, why),
     }
 }
 
 /// The figures of a study with sampled axes ([`spread`]); nothing (and no missing entry)
 /// for other studies.
-pub(super) fn spread_figures(ok: &[&RunRow], out: &mut Out) -> Result<()> {
+pub(super) fn spread_figures(ok: &[&RunRow], out: &mut Out) {
     if !spread::sampled(ok) {
-        return Ok(());
+        return;
     }
     let figs = [
         (
@@ -119,11 +119,10 @@ pub(super) fn spread_figures(ok: &[&RunRow], out: &mut Out) -> Result<()> {
     ];
     for (fig, stem, title, caption, figure) in figs {
         match fig {
-            Ok(f) => out.draw(&f, stem.into(), title.into(), caption.into(), SECTION_SPEED)?,
+            Ok(f) => out.draw(f, stem.into(), title.into(), caption.into(), SECTION_SPEED),
             Err(why) => out.miss(figure, why),
         }
     }
-    Ok(())
 }
 
 /// Stems `<base>` for a single group, else `<base>_<dip>mrad` (+ `_<n>` among equal dips).
@@ -160,16 +159,20 @@ fn geometry_what(f: &crate::study::StudyFile, label: &str) -> String {
     what
 }
 
-/// The trajectory figures and, when NORM ran, the pressure maps.
-pub(super) fn geometry_figures(
-    ok: &[&RunRow],
-    rs: &Resolved,
-    cache_root: &Path,
-    out: &mut Out,
-    notes: &mut Vec<String>,
-) -> Result<()> {
+/// A pressure map computed, or why not: (figure name, the figure and its files' stem and
+/// caption, or the reason).
+type PressureOutcome = (
+    String,
+    std::result::Result<(pressure_map::PressureFigure, String, String), String>,
+);
+
+/// The trajectory figures and, when NORM ran, the pressure maps. The crossings and the
+/// pressure maps are computed in parallel on the rayon pool (one per geometry, collected
+/// in order); the figures are drawn with the others.
+pub(super) fn geometry_figures(ok: &[&RunRow], rs: &Resolved, cache_root: &Path, out: &mut Out) {
     let origin = rs.origin();
     let cache = crate::cache::Cache::open(cache_root).ok();
+    let build = |f: &crate::study::StudyFile| crossing::build(f, rs.dir(), &origin, cache.as_ref());
     let mut groups = distinct(&rs.jobs, |j| crossing::key(&j.file));
     if groups.len() > style::MAX_FIGURES_PER_KIND {
         groups.sort_by(|a, b| {
@@ -180,7 +183,7 @@ pub(super) fn geometry_figures(
                 .total_cmp(&b.1[0].file.crossing.dip_angle_mrad)
         });
         let keep = series::pick_even(groups.len(), style::MAX_FIGURES_PER_KIND);
-        notes.push(format!(
+        out.note(format!(
             "{}: drawn for {} of {} crossing geometries (evenly spread in dip angle)",
             trajectory::FIGURE,
             keep.len(),
@@ -194,14 +197,14 @@ pub(super) fn geometry_figures(
         .map(|g| g.1[0].file.crossing.dip_angle_mrad)
         .collect();
     let stems = group_stems("trajectory", &dips);
+    let geometries: Vec<_> = groups.par_iter().map(|g| build(&g.1[0].file)).collect();
     let mut built: Vec<(
         String,
         std::result::Result<crossing::CrossingGeometry, String>,
     )> = Vec::new();
-    for (((key, jobs), label), stem) in groups.iter().zip(&names).zip(stems) {
+    for ((((key, jobs), label), stem), g) in groups.iter().zip(&names).zip(stems).zip(geometries) {
         let f = &jobs[0].file;
         let what = geometry_what(f, label);
-        let g = crossing::build(f, rs.dir(), &origin, cache.as_ref());
         match &g {
             Ok(g) => match trajectory::build(g, &what) {
                 Ok(fig) => {
@@ -212,7 +215,7 @@ pub(super) fn geometry_figures(
                          the estimated dip angle; below, the static load shared by wing rail and nose."
                     );
                     let title = fig.title.clone();
-                    out.draw(&fig, stem, title, caption, SECTION_GEOMETRY)?;
+                    out.draw(fig, stem, title, caption, SECTION_GEOMETRY);
                 }
                 Err(why) => out.miss(format!("{} ({what})", trajectory::FIGURE), why),
             },
@@ -223,7 +226,7 @@ pub(super) fn geometry_figures(
 
     if !ok.iter().any(|r| r.contact == "norm") {
         out.miss(pressure_map::FIGURE, "no job used the NORM contact model");
-        return Ok(());
+        return;
     }
     let norm: Vec<&crate::study::Job> = rs
         .jobs
@@ -241,7 +244,7 @@ pub(super) fn geometry_figures(
         )
     });
     if groups.len() > style::MAX_FIGURES_PER_KIND {
-        notes.push(format!(
+        out.note(format!(
             "{}: drawn for the first {} of {} NORM geometries",
             pressure_map::FIGURE,
             style::MAX_FIGURES_PER_KIND,
@@ -252,6 +255,16 @@ pub(super) fn geometry_figures(
         .into_iter()
         .take(style::MAX_FIGURES_PER_KIND)
         .collect();
+    // The crossings of NORM groups without a trajectory figure, once per key.
+    let mut missing: Vec<(String, &crate::study::StudyFile)> = Vec::new();
+    for (_, jobs) in &groups {
+        let key = crossing::key(&jobs[0].file);
+        if !built.iter().any(|b| b.0 == key) && !missing.iter().any(|m| m.0 == key) {
+            missing.push((key, &jobs[0].file));
+        }
+    }
+    let more: Vec<_> = missing.par_iter().map(|(_, f)| build(f)).collect();
+    built.extend(missing.into_iter().map(|m| m.0).zip(more));
     let names = labels(&groups, |p| {
         crossing::relevant_field(p) || p.starts_with("contact.")
     });
@@ -260,85 +273,89 @@ pub(super) fn geometry_figures(
         .map(|g| g.1[0].file.crossing.dip_angle_mrad)
         .collect();
     let stems = group_stems("pressure", &dips);
-    for (((_, jobs), label), stem) in groups.iter().zip(&names).zip(stems) {
-        let f = &jobs[0].file;
-        let what = geometry_what(f, label);
-        let figure = format!("{} ({what})", pressure_map::FIGURE);
-        let key = crossing::key(f);
-        if !built.iter().any(|b| b.0 == key) {
-            built.push((
-                key.clone(),
-                crossing::build(f, rs.dir(), &origin, cache.as_ref()),
-            ));
-        }
-        let g = match built.iter().find(|b| b.0 == key).map(|b| &b.1) {
-            Some(Ok(g)) => g,
-            Some(Err(why)) => {
-                out.miss(figure, why.clone());
-                continue;
-            }
-            None => continue,
-        };
-        let Some((surface, wheel)) = &g.surface else {
-            out.miss(figure, "the profile-1d crossing has no 3-D rail surfaces");
-            continue;
-        };
-        let x = g
-            .estimate
-            .as_ref()
-            .map_or(f.crossing.transition_x_m, |e| e.transition_x_m);
-        let settings = crate::pipeline::crossing::table_settings(f);
-        match pressure_map::compute(
-            surface.as_ref(),
-            wheel,
-            &settings,
-            x,
-            g.static_load_n,
-            &origin,
-        ) {
-            Ok(map) => {
-                let rails: Vec<String> = map
-                    .rails
-                    .iter()
-                    .zip(["wing rail", "crossing nose"])
-                    .filter(|(r, _)| r.force_n > 0.0)
-                    .map(|(r, n)| {
-                        format!(
-                            "{n} {:.1} kN over {:.0} mm², peak {:.0} MPa",
-                            r.force_n / 1e3,
-                            r.area_m2 * 1e6,
-                            r.p_max_pa / 1e6
-                        )
-                    })
-                    .collect();
-                let caption = format!(
-                    "Normal contact pressure (NORM, half-space, {} mm cells) with the wheel at \
-                     the transition x_t = {:.3} m under the static load F0 = {} kN ({what}): {}. \
-                     Grey outlines: the potential-contact grids solved.",
-                    num(f.contact.grid_mm),
-                    x,
-                    num(g.static_load_n / 1e3),
-                    rails.join("; ")
-                );
-                let title = format!("Contact pressure at the transition: {what}");
-                let fig = pressure_map::PressureFigure {
-                    title: title.clone(),
-                    map,
-                };
-                out.draw(&fig, stem, title, caption, SECTION_GEOMETRY)?;
+    let todo: Vec<_> = groups.iter().zip(&names).zip(stems).collect();
+    let maps: Vec<PressureOutcome> = todo
+        .into_par_iter()
+        .filter_map(|(((_, jobs), label), stem)| {
+            let f = &jobs[0].file;
+            let what = geometry_what(f, label);
+            let figure = format!("{} ({what})", pressure_map::FIGURE);
+            let key = crossing::key(f);
+            let g = match built.iter().find(|b| b.0 == key).map(|b| &b.1)? {
+                Ok(g) => g,
+                Err(why) => return Some((figure, Err(why.clone()))),
+            };
+            Some((figure, pressure_figure(f, g, &origin, &what, stem)))
+        })
+        .collect();
+    for (figure, map) in maps {
+        match map {
+            Ok((fig, stem, caption)) => {
+                let title = fig.title.clone();
+                out.draw(fig, stem, title, caption, SECTION_GEOMETRY);
             }
             Err(why) => out.miss(figure, why),
         }
     }
-    Ok(())
 }
 
-pub(super) fn mobility_figure(
-    rs: &Resolved,
-    cache_root: &Path,
-    out: &mut Out,
-    notes: &mut Vec<String>,
-) -> Result<()> {
+/// The pressure map of the study file `f` on its crossing `g`, with its stem and caption.
+fn pressure_figure(
+    f: &crate::study::StudyFile,
+    g: &crossing::CrossingGeometry,
+    origin: &str,
+    what: &str,
+    stem: String,
+) -> std::result::Result<(pressure_map::PressureFigure, String, String), String> {
+    let Some((surface, wheel)) = &g.surface else {
+        return Err("the profile-1d crossing has no 3-D rail surfaces".into());
+    };
+    let x = g
+        .estimate
+        .as_ref()
+        .map_or(f.crossing.transition_x_m, |e| e.transition_x_m);
+    let settings = crate::pipeline::crossing::table_settings(f);
+    let map = pressure_map::compute(
+        surface.as_ref(),
+        wheel,
+        &settings,
+        x,
+        g.static_load_n,
+        origin,
+    )?;
+    let rails: Vec<String> = map
+        .rails
+        .iter()
+        .zip(["wing rail", "crossing nose"])
+        .filter(|(r, _)| r.force_n > 0.0)
+        .map(|(r, n)| {
+            format!(
+                "{n} {:.1} kN over {:.0} mm², peak {:.0} MPa",
+                r.force_n / 1e3,
+                r.area_m2 * 1e6,
+                r.p_max_pa / 1e6
+            )
+        })
+        .collect();
+    let caption = format!(
+        "Normal contact pressure (NORM, half-space, {} mm cells) with the wheel at \
+         the transition x_t = {:.3} m under the static load F0 = {} kN ({what}): {}. \
+         Grey outlines: the potential-contact grids solved.",
+        num(f.contact.grid_mm),
+        x,
+        num(g.static_load_n / 1e3),
+        rails.join("; ")
+    );
+    let title = format!("Contact pressure at the transition: {what}");
+    Ok((pressure_map::PressureFigure { title, map }, stem, caption))
+}
+
+/// The mobility figure, as a task (it computes the track's and the wheel's receptances).
+pub(super) fn mobility_figure<'a>(rs: &'a Resolved, cache_root: &'a Path, out: &mut Out<'a>) {
+    out.task(move |out| mobility_task(rs, cache_root, out));
+}
+
+fn mobility_task(rs: &Resolved, cache_root: &Path, out: &mut Sink) -> Result<()> {
     match mobility::build(rs, cache_root) {
         Ok((fig, left_out)) => {
             let mut caption = "Point mobility magnitudes at the contact: the rail at the \
@@ -350,7 +367,9 @@ pub(super) fn mobility_figure(
             for n in &left_out {
                 caption.push_str(&format!(" Not drawn: {n}."));
             }
-            notes.extend(left_out);
+            for n in left_out {
+                out.note(n);
+            }
             out.draw(
                 &fig,
                 mobility::STEM.into(),

@@ -179,6 +179,28 @@ pub fn read(
     read_from(open(path)?, path, row_groups, schema)
 }
 
+/// A file's footer read once ([`open_meta`]), for reading its row groups many times
+/// ([`read_with`]) without parsing the footer again.
+pub type FileMeta = parquet::arrow::arrow_reader::ArrowReaderMetadata;
+
+/// Opens `path` and reads its footer once.
+pub fn open_meta(path: &Path) -> Result<FileMeta> {
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    FileMeta::load(&file, Default::default()).map_err(|e| err(path, e))
+}
+
+/// [`read`] with the footer `meta` of `path` read before ([`open_meta`]).
+pub fn read_with(
+    path: &Path,
+    meta: &FileMeta,
+    row_groups: Option<Vec<usize>>,
+    schema: &SchemaRef,
+) -> Result<Vec<RecordBatch>> {
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let builder = ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta.clone());
+    read_from(builder, path, row_groups, schema)
+}
+
 /// [`read`] from an opened file ([`open_file`]).
 pub fn read_from(
     builder: ParquetRecordBatchReaderBuilder<File>,
@@ -205,7 +227,11 @@ pub fn read_from(
 /// the exact min = max statistics of its `job_id` column (column 0). Several consecutive
 /// row groups may belong to one job (more than a row group's maximum rows).
 pub fn row_group_jobs(path: &Path) -> Result<Vec<String>> {
-    let meta = metadata(path)?;
+    row_group_jobs_of(metadata(path)?.as_ref(), path)
+}
+
+/// [`row_group_jobs`] from a footer already read (`path` names it in errors).
+pub fn row_group_jobs_of(meta: &ParquetMetaData, path: &Path) -> Result<Vec<String>> {
     (0..meta.num_row_groups())
         .map(|i| {
             let stats = meta.row_group(i).column(0).statistics();
