@@ -36,8 +36,12 @@
 //! drawn is a [`Missing`] entry (in the report and in the returned [`PlotReport`]), never an
 //! error. Errors: `dir` missing or without `runs.parquet` ([`crate::Error::Input`] naming
 //! the path); the plots folder cannot be written ([`crate::Error::Io`]).
-//! Files are written to temporary names and renamed; figures of an earlier plot that
-//! were not drawn again are removed, so `plots/` holds exactly what the report shows.
+//! The tables are read once ([`data::load`]; a data table's footer once, each job's row
+//! groups by the one figure that draws the job) and the figures are built and drawn on
+//! the current rayon pool in a fixed order (`tasks.rs`): the files and the report are the
+//! same for any number of threads.
+//! Files are written to temporary names, fsynced and renamed; figures of an earlier plot
+//! that were not drawn again are removed, so `plots/` holds exactly what the report shows.
 //! Drawing holds the results folder's lock ([`crate::store::lock_results`]), so runs and
 //! plots of one folder take turns.
 //! All figures share one style ([`style`]); each figure is one small file.
@@ -326,7 +330,7 @@ pub fn plot_results(dir: &Path) -> Result<PlotReport> {
 }
 
 /// [`plot_results`] with settings. The figures are drawn on the current rayon pool
-/// ([`tasks`]); the files and the report do not depend on its size.
+/// (`tasks.rs`); the files and the report do not depend on its size.
 pub fn plot_results_with(dir: &Path, opts: &PlotOptions) -> Result<PlotReport> {
     // Under the results folder's lock (taken by every consolidation too): two writers of
     // one folder draw in turn, each from complete tables, and the last draws every job.

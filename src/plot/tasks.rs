@@ -7,14 +7,15 @@
 //! on the current rayon pool (`into_par_iter`, collected in slot order) and flattens the
 //! results in slot order, so the lists of figures, missing entries and notes (hence the
 //! report) are those a one-by-one drawing gives, whatever the thread count; a figure's
-//! files depend only on the figure. The first I/O error in slot order is returned, after
-//! every task has run.
+//! files depend only on the figure. The figures' files are staged by the tasks and
+//! committed together at the end ([`super::canvas::commit`]). The first I/O error in slot
+//! order is returned, after every task has run (and nothing is committed then).
 
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::canvas::{render, Draw, RenderError};
+use super::canvas::{commit, discard, render_staged, Draw, RenderError, Staged};
 use super::{Figure, Missing};
 use crate::Result;
 
@@ -38,6 +39,7 @@ enum Slot<'a> {
 pub(super) struct Sink<'d> {
     dir: &'d Path,
     entries: Vec<Entry>,
+    staged: Staged,
 }
 
 impl Sink<'_> {
@@ -52,8 +54,8 @@ impl Sink<'_> {
         self.entries.push(Entry::Note(note.into()));
     }
 
-    /// Renders `fig` now; a drawing failure becomes a missing entry, an I/O failure an
-    /// error.
+    /// Renders `fig` now (its files staged, committed by [`Out::finish`]); a drawing
+    /// failure becomes a missing entry, an I/O failure an error.
     pub fn draw(
         &mut self,
         fig: &impl Draw,
@@ -62,8 +64,9 @@ impl Sink<'_> {
         caption: String,
         section: &'static str,
     ) -> Result<()> {
-        match render(fig, self.dir, &name) {
-            Ok(()) => {
+        match render_staged(fig, self.dir, &name) {
+            Ok(files) => {
+                self.staged.extend(files);
                 self.entries.push(Entry::Figure(Figure {
                     png: self.dir.join(format!("{name}.png")),
                     svg: self.dir.join(format!("{name}.svg")),
@@ -133,23 +136,34 @@ impl<'a> Out<'a> {
     /// Runs the tasks on the current rayon pool; see the module docs.
     pub fn finish(self) -> Result<Drawn> {
         let dir = self.dir.as_path();
-        let done: Vec<Result<Vec<Entry>>> = self
+        let mut done: Vec<(Result<()>, Vec<Entry>, Staged)> = self
             .slots
             .into_par_iter()
             .map(|slot| match slot {
-                Slot::Done(e) => Ok(vec![e]),
+                Slot::Done(e) => (Ok(()), vec![e], Vec::new()),
                 Slot::Later(task) => {
                     let mut sink = Sink {
                         dir,
                         entries: Vec::new(),
+                        staged: Vec::new(),
                     };
-                    task(&mut sink).map(|()| sink.entries)
+                    let r = task(&mut sink);
+                    (r, sink.entries, sink.staged)
                 }
             })
             .collect();
+        let staged: Staged = done.iter().flat_map(|d| d.2.iter().cloned()).collect();
+        let first_error = done
+            .iter_mut()
+            .find_map(|d| std::mem::replace(&mut d.0, Ok(())).err());
+        if let Some(e) = first_error {
+            discard(&staged);
+            return Err(e);
+        }
+        commit(staged)?;
         let (mut figures, mut missing, mut notes) = (Vec::new(), Vec::new(), Vec::new());
-        for entries in done {
-            for e in entries? {
+        for (_, entries, _) in done {
+            for e in entries {
                 match e {
                     Entry::Figure(f) => figures.push(f),
                     Entry::Missing(m) => missing.push(m),
