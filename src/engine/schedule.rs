@@ -27,7 +27,9 @@
 //!   kept between the groups that need it (they are adjacent), so it is read and decoded
 //!   once per run, not once per group, and freed when the last job of the last group
 //!   needing it drops its `Arc`. With `max_open = threads + 1` the pool stays busy even
-//!   when every group has a single job.
+//!   when every group has a single job. The first group is opened alone and opens the
+//!   others once it has its artefacts, so that they take its Green's set from memory
+//!   rather than decode it at the same moment.
 //! - **Determinism.** A job's rows depend only on its parameters and its set (the set's
 //!   build is itself deterministic: `par_iter` collects in order), never on which thread
 //!   ran it or when; the tables are put in study order by consolidation.
@@ -126,6 +128,10 @@ pub(crate) struct Scheduler<'a> {
     pending: HashMap<String, AtomicUsize>,
     /// The sets that groups still to come will ask for, kept alive between groups.
     held: Mutex<HashMap<String, Arc<StationaryGreen>>>,
+    /// Groups open at a time ([`Scheduler::run`]).
+    max_open: usize,
+    /// Whether the first group has obtained its artefacts (and opened the others).
+    primed: std::sync::atomic::AtomicBool,
 }
 
 impl<'a> Scheduler<'a> {
@@ -157,17 +163,21 @@ impl<'a> Scheduler<'a> {
             greens: GreenShare::default(),
             pending,
             held: Mutex::default(),
+            max_open: 1,
+            primed: std::sync::atomic::AtomicBool::new(false),
         }
     }
 
     /// Runs every job on the current rayon pool, at most `max_open` groups at a time;
     /// returns when all are done. Err: a part could not be written (the other jobs ran).
-    pub fn run(self, max_open: usize) -> crate::Result<Counts> {
-        rayon::scope(|s| {
-            for _ in 0..max_open.max(1).min(self.groups.len()) {
-                self.open_next(s);
-            }
-        });
+    ///
+    /// The first group is opened alone and opens the others once its artefacts are there:
+    /// groups started together would each read and decode the same Green's set (a parallel
+    /// decode each, sharing the cores: the second one is pure waste), where the later ones
+    /// now take it from the first.
+    pub fn run(mut self, max_open: usize) -> crate::Result<Counts> {
+        self.max_open = max_open.max(1).min(self.groups.len());
+        rayon::scope(|s| self.open_next(s));
         if let Some(e) = self
             .write_error
             .into_inner()
@@ -194,6 +204,11 @@ impl<'a> Scheduler<'a> {
     fn start_group<'s>(&'s self, g: usize, s: &rayon::Scope<'s>) {
         let group = &self.groups[g];
         let green = Arc::new(self.obtain(group));
+        if !self.primed.swap(true, Ordering::AcqRel) {
+            for _ in 1..self.max_open {
+                self.open_next(s);
+            }
+        }
         if green.is_ok() {
             let shared = group.jobs.len().saturating_sub(1) as u64;
             self.memory_hits.fetch_add(shared, Ordering::Relaxed);

@@ -9,9 +9,12 @@
 //!   order in which parts were written, and the writer sets no timestamp: the same inputs
 //!   give byte-identical files (consolidating again from the tables alone gives the same
 //!   bytes too).
-//! - **Bounded memory.** The data tables are streamed job by job: each job's
-//!   rows are read (from its part, or from its row groups in the previous table), written
-//!   as one row group, and dropped, so at most one job's data rows are held.
+//! - **Bounded memory.** The data tables are streamed in windows of
+//!   [`CONSOLIDATE_WINDOW`] jobs: the window's rows are read in parallel (from each job's
+//!   part, or from its row groups in the previous table), written as one row group per
+//!   job by the four tables' writers at once, and dropped, so at most one window's data
+//!   rows are held. Each writer gets the same batches in the same order as one job after
+//!   the other would give it: the same bytes.
 //!   Only the runs rows (a few hundred bytes per job) and one row-group index per job are
 //!   kept for the whole study.
 //! - **Crash safety.** All tables are written to temporary names, fsynced, and
@@ -40,6 +43,7 @@ use std::path::{Path, PathBuf};
 
 use arrow_array::RecordBatch;
 use arrow_schema::SchemaRef;
+use rayon::prelude::*;
 
 use super::encode::runs_batch;
 use super::parquet_io::{read, row_group_jobs, StreamWriter};
@@ -122,8 +126,8 @@ fn load_job(
     source: &Source,
     old: &[(&Path, &HashMap<String, Vec<usize>>)],
     schemas: &[SchemaRef; 4],
-) -> Result<[Vec<RecordBatch>; 4]> {
-    let mut out: [Vec<RecordBatch>; 4] = Default::default();
+) -> Result<JobData> {
+    let mut out: JobData = Default::default();
     for (k, table) in DATA_TABLES.iter().enumerate() {
         out[k] = match source {
             Source::Part => read(&part_path(dir, id, table), None, &schemas[k])?,
@@ -135,6 +139,16 @@ fn load_job(
     }
     Ok(out)
 }
+
+/// Jobs read ahead together by consolidation (their tables in memory at once).
+const CONSOLIDATE_WINDOW: usize = 16;
+
+/// One job's batches of [`DATA_TABLES`], in that order.
+type JobData = [Vec<RecordBatch>; 4];
+
+/// A job's data read from its part (if it has one) and from the earlier tables (if the
+/// part is missing or unreadable and the tables have the job).
+type JobLoads = (Option<Result<JobData>>, Option<Result<JobData>>);
 
 /// Threads that delete parts. An unlink of a file whose blocks were fsynced can wait on
 /// the disk for milliseconds (a few ms each on a file system mounted with `discard`:
@@ -316,16 +330,33 @@ pub fn consolidate_locked(
     let mut rows: Vec<RunRow> = Vec::with_capacity(ids.len());
     let mut consumed: Vec<&str> = Vec::new();
     let mut incomplete: Vec<String> = scan.incomplete.clone();
-    for id in &ids {
-        let from_part = scan.complete.get(id);
-        let (row, data) =
-            match from_part.map(|r| (r, load_job(dir, id, &Source::Part, &old, &schemas))) {
-                Some((row, Ok(data))) => {
+    // Jobs in windows: the window's parts (or earlier rows) are read in parallel, then each
+    // table's writer takes the window's jobs in order, the four writers at once. The files
+    // are the same bytes as one job after the other (each writer sees the same batches and
+    // row groups in the same order); the decisions below stay in job order.
+    for window in ids.chunks(CONSOLIDATE_WINDOW) {
+        let loads: Vec<JobLoads> = window
+            .par_iter()
+            .map(|id| {
+                let part = scan
+                    .complete
+                    .get(id)
+                    .map(|_| load_job(dir, id, &Source::Part, &old, &schemas));
+                let need_existing = !matches!(part, Some(Ok(_))) && existing.contains_key(id);
+                let earlier =
+                    need_existing.then(|| load_job(dir, id, &Source::Existing, &old, &schemas));
+                (part, earlier)
+            })
+            .collect();
+        let mut taken: Vec<(RunRow, JobData)> = Vec::with_capacity(window.len());
+        for (id, (part, earlier)) in window.iter().zip(loads) {
+            match (scan.complete.get(id), part) {
+                (Some(row), Some(Ok(data))) => {
                     consumed.push(id);
                     report.from_parts += 1;
-                    (row.clone(), data)
+                    taken.push((row.clone(), data));
                 }
-                part => {
+                (_, part) => {
                     if part.is_some() {
                         incomplete.push(id.clone()); // complete-looking part with unreadable data
                     }
@@ -333,29 +364,43 @@ pub fn consolidate_locked(
                         continue;
                     };
                     report.from_existing += 1;
-                    let data = load_job(dir, id, &Source::Existing, &old, &schemas)?;
-                    (row, data)
+                    let data = earlier.expect("read above for every earlier row")?;
+                    taken.push((row, data));
                 }
-            };
-        for (k, (batches, w)) in data.iter().zip(writers.iter_mut()).enumerate() {
-            let counter = match k {
-                0 => &mut report.force_rows,
-                1 => &mut report.spectra_rows,
-                2 => &mut report.passby_rows,
-                _ => &mut report.passby_history_rows,
-            };
-            for b in batches {
-                *counter += b.num_rows() as u64;
-                w.write(b)?;
             }
-            w.end_row_group()?;
         }
-        crate::fault::point("consolidate.tables").map_err(|e| Error::io(&paths[0], e))?;
-        match row.status {
-            JobStatus::Ok => report.ok += 1,
-            JobStatus::Failed => report.failed += 1,
+        let written: Vec<Result<u64>> = writers
+            .par_iter_mut()
+            .enumerate()
+            .map(|(k, w)| {
+                let mut n = 0u64;
+                for (_, data) in &taken {
+                    for b in &data[k] {
+                        n += b.num_rows() as u64;
+                        w.write(b)?;
+                    }
+                    w.end_row_group()?;
+                }
+                Ok(n)
+            })
+            .collect();
+        let counters = [
+            &mut report.force_rows,
+            &mut report.spectra_rows,
+            &mut report.passby_rows,
+            &mut report.passby_history_rows,
+        ];
+        for (counter, n) in counters.into_iter().zip(written) {
+            *counter += n?;
         }
-        rows.push(row);
+        for (row, _) in taken {
+            crate::fault::point("consolidate.tables").map_err(|e| Error::io(&paths[0], e))?;
+            match row.status {
+                JobStatus::Ok => report.ok += 1,
+                JobStatus::Failed => report.failed += 1,
+            }
+            rows.push(row);
+        }
     }
 
     let extra = extra_columns(study_extra, &rows)?;
@@ -363,11 +408,19 @@ pub fn consolidate_locked(
     for chunk in rows.chunks(RUNS_CHUNK) {
         runs_w.write(&runs_batch(chunk, &extra)?)?;
     }
-    let mut pending = writers
-        .into_iter()
-        .map(StreamWriter::finish)
-        .collect::<Result<Vec<_>>>()?;
-    pending.push(runs_w.finish()?);
+    // Footers written and fsynced together (four waits on the disk at once); the renames
+    // below stay in order, runs.parquet last.
+    let (data, runs) = rayon::join(
+        || {
+            writers
+                .into_par_iter()
+                .map(StreamWriter::finish)
+                .collect::<Vec<_>>()
+        },
+        || runs_w.finish(),
+    );
+    let mut pending = data.into_iter().collect::<Result<Vec<_>>>()?;
+    pending.push(runs?);
     for (k, p) in pending.into_iter().enumerate() {
         if k == 1 {
             crate::fault::point("consolidate.commit").map_err(|e| Error::io(dir, e))?;
