@@ -14,14 +14,13 @@
 //! warm cache), else it is built once into a temporary one (~30 s).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use num_complex::Complex64 as C64;
 use railimpact::cache::Cache;
+use railimpact::engine::force_rows;
 use railimpact::green::{self, GreenSettings};
 use railimpact::interaction::{simulate, RunSummary, SimulationResult};
-use railimpact::noise::passby::{self, BandEnvelope, STEP_S};
+use railimpact::noise::passby::{self, STEP_S};
 use railimpact::noise::{job_wheel, spectra_rows, NoisePrep};
 use railimpact::pipeline::{JobCrossing, JobParams};
-use railimpact::spectral::{Spectrum, ThirdOctave};
 use railimpact::store::{self, ForceRows, JobStatus, PassByRows, RunRow, SpectrumRow};
 use railimpact::study::{CrossingKind, StudyFile};
 use railimpact::track::TrackModel;
@@ -66,25 +65,6 @@ fn run_row(study: &StudyFile, s: &RunSummary, impact: f64, rolling: f64) -> RunR
     }
 }
 
-fn force_rows(r: &SimulationResult, every: usize) -> ForceRows {
-    let idx: Vec<usize> = (0..r.t_s.len()).step_by(every.max(1)).collect();
-    let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let patch = |v: &[f64]| {
-        idx.iter()
-            .map(|&i| (!v[i].is_nan()).then_some(v[i]))
-            .collect::<Vec<_>>()
-    };
-    ForceRows {
-        t_s: pick(&r.t_s),
-        x_m: pick(&r.x_m),
-        force_n: pick(&r.force_n),
-        force_wing_n: patch(&r.force_wing_n),
-        force_nose_n: patch(&r.force_nose_n),
-        wheel_z_m: pick(&r.wheel_z_m),
-        rail_z_m: pick(&r.rail_z_m),
-    }
-}
-
 /// The physics of one job (the stages of `engine::job::simulate_job`).
 fn job(
     study: &StudyFile,
@@ -118,55 +98,6 @@ fn job(
 
 fn write_part(dir: &Path, r: &Rows) {
     store::write_job_part_with(dir, &r.row, &r.force, &r.spectra, &r.passby).unwrap();
-}
-
-/// The band envelopes as first written: per band, the weights mapped over every bin,
-/// the full inverse, each sample's slot computed again, one division per sample.
-fn band_envelopes_full_grid(
-    force: &Spectrum,
-    peak_index: usize,
-    bands: &[ThirdOctave],
-    step_s: f64,
-) -> Vec<BandEnvelope> {
-    let df = force.df();
-    let n = force.n as i64;
-    bands
-        .iter()
-        .map(|b| {
-            let (f1, f2) = (b.lower_hz(), b.upper_hz());
-            let filtered = force.map(|k, _, v| {
-                let (lo, hi) = force.bin_interval_hz(k);
-                let overlap = (hi.min(f2) - lo.max(f1)).max(0.0);
-                if k == 0 || overlap == 0.0 {
-                    C64::new(0.0, 0.0)
-                } else {
-                    v * (overlap / df).sqrt()
-                }
-            });
-            let x = filtered.inverse().unwrap();
-            let energy: f64 = x.iter().map(|v| v * v).sum::<f64>();
-            let slot_of = |i: usize| {
-                let mut rel = i as i64 - peak_index as i64;
-                if rel >= n / 2 {
-                    rel -= n;
-                } else if rel < -n / 2 {
-                    rel += n;
-                }
-                (rel as f64 * force.dt / step_s).floor() as i64
-            };
-            let (lo, hi) = (0..x.len())
-                .map(slot_of)
-                .fold((i64::MAX, i64::MIN), |(a, b), s| (a.min(s), b.max(s)));
-            let mut fractions = vec![0.0; (hi - lo + 1) as usize];
-            for (i, v) in x.iter().enumerate() {
-                fractions[(slot_of(i) - lo) as usize] += v * v / energy;
-            }
-            BandEnvelope {
-                first_slot: lo,
-                fractions,
-            }
-        })
-        .collect()
 }
 
 fn whole_job(c: &mut Criterion) {
@@ -226,7 +157,7 @@ fn whole_job(c: &mut Criterion) {
         b.iter(|| black_box(passby::band_envelopes(&force, peak, bands, STEP_S).unwrap()))
     });
     g.bench_function("band envelopes, full grid per band (before)", |b| {
-        b.iter(|| black_box(band_envelopes_full_grid(&force, peak, bands, STEP_S)))
+        b.iter(|| black_box(passby::band_envelopes_full_grid(&force, peak, bands, STEP_S).unwrap()))
     });
     let n = prep.job_noise(&result, kh, speed).unwrap();
     let train = study.train.resolve("bench").unwrap();

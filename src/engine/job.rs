@@ -324,7 +324,7 @@ pub(crate) fn extra_declarations(jobs: &[Job]) -> Vec<ExtraColumn> {
 
 /// Every `every`-th step of the histories (steps 0, every, 2·every, …); a NaN patch force
 /// (that rail absent) becomes null.
-pub(crate) fn force_rows(r: &SimulationResult, every: usize) -> ForceRows {
+pub fn force_rows(r: &SimulationResult, every: usize) -> ForceRows {
     let idx: Vec<usize> = (0..r.t_s.len()).step_by(every.max(1)).collect();
     let pick = |v: &[f64]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let patch = |v: &[f64]| {

@@ -52,6 +52,8 @@ pub mod slurm;
 pub mod status;
 mod threads;
 
+pub use job::force_rows;
+
 pub use collect::consolidate_results;
 pub use estimate::{Estimate, Limits, MemoryLimit};
 pub use preflight::{plan_study, Plan, PlanOptions};

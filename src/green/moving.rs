@@ -103,10 +103,9 @@ impl MovingGreen {
     /// static compliance in the limit V → 0.
     pub fn from_stationary(sg: &super::StationaryGreen, speed: f64, sign: f64) -> Self {
         let n_lags = sg.n_lags;
-        let tail = |e: usize| sg.point_remainder(e);
         if sg.uniform {
             let mut row: Vec<f64> = (0..n_lags).map(|m| sg.value(0, 0, m)).collect();
-            add_static_remainder(&mut row, tail(0));
+            add_static_remainder(&mut row, sg.point_remainder(0));
             return Self::uniform(sg.dt, row);
         }
         let mut rows = vec![0.0; sg.n_exc * n_lags];
@@ -117,7 +116,7 @@ impl MovingGreen {
             .enumerate()
             .for_each(|(e, row)| {
                 sample_row(sg, e, step, row);
-                add_static_remainder(row, tail(e));
+                add_static_remainder(row, sg.point_remainder(e));
             });
         Self {
             dt: sg.dt,

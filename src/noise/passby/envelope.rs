@@ -49,7 +49,7 @@ impl BandEnvelope {
 /// only the bins with a non-zero weight are filled (the others are zero, as on the full
 /// grid), and each slot's squares are summed before one division by the band's total (the
 /// inverse's scale Δf cancels and is not applied). The per-band full-grid computation this
-/// replaced (`tests::band_envelopes_full_grid`: the weights mapped over every bin,
+/// replaced ([`band_envelopes_full_grid`]: the weights mapped over every bin,
 /// [`Spectrum::inverse`], one division per sample) gives the same fractions to 1e-12
 /// relative (a test).
 pub fn band_envelopes(
@@ -59,19 +59,10 @@ pub fn band_envelopes(
     step_s: f64,
 ) -> Result<Vec<BandEnvelope>> {
     let df = force.df();
-    let n = force.n as i64;
     let nbins = force.values.len();
-    // Relative time of sample i (circular), binned.
-    let slot_of = |i: usize| {
-        let mut rel = i as i64 - peak_index as i64;
-        if rel >= n / 2 {
-            rel -= n;
-        } else if rel < -n / 2 {
-            rel += n;
-        }
-        (rel as f64 * force.dt / step_s).floor() as i64
-    };
-    let slots: Vec<i64> = (0..force.n).map(slot_of).collect();
+    let slots: Vec<i64> = (0..force.n)
+        .map(|i| slot_of(i, peak_index, force, step_s))
+        .collect();
     let lo = slots.iter().copied().min().unwrap_or(0);
     let hi = slots.iter().copied().max().unwrap_or(-1);
     let width = (hi - lo + 1) as usize;
@@ -128,6 +119,65 @@ pub fn band_envelopes(
         .collect()
 }
 
+/// The slot of record sample i: its time relative to the impact moment (sample
+/// `peak_index`; circular, samples past the middle stand for negative times) in steps of
+/// `step_s`, rounded down.
+fn slot_of(i: usize, peak_index: usize, force: &Spectrum, step_s: f64) -> i64 {
+    let n = force.n as i64;
+    let mut rel = i as i64 - peak_index as i64;
+    if rel >= n / 2 {
+        rel -= n;
+    } else if rel < -n / 2 {
+        rel += n;
+    }
+    (rel as f64 * force.dt / step_s).floor() as i64
+}
+
+/// The envelopes as first written, kept as the reference of [`band_envelopes`] (its test,
+/// and the before figure of `benches/job.rs`): per band, the weights mapped over every bin,
+/// [`Spectrum::inverse`], each sample's slot computed again, one division per sample.
+#[doc(hidden)]
+pub fn band_envelopes_full_grid(
+    force: &Spectrum,
+    peak_index: usize,
+    bands: &[ThirdOctave],
+    step_s: f64,
+) -> Result<Vec<BandEnvelope>> {
+    let df = force.df();
+    bands
+        .iter()
+        .map(|b| {
+            let (f1, f2) = (b.lower_hz(), b.upper_hz());
+            let filtered = force.map(|k, _, v| {
+                let (lo, hi) = force.bin_interval_hz(k);
+                let overlap = (hi.min(f2) - lo.max(f1)).max(0.0);
+                if k == 0 || overlap == 0.0 {
+                    C64::new(0.0, 0.0)
+                } else {
+                    v * (overlap / df).sqrt()
+                }
+            });
+            let x = filtered.inverse()?;
+            let energy: f64 = x.iter().map(|v| v * v).sum::<f64>();
+            if !(energy > 0.0 && energy.is_finite()) {
+                return Ok(BandEnvelope::impulse());
+            }
+            let slot = |i: usize| slot_of(i, peak_index, force, step_s);
+            let (lo, hi) = (0..x.len())
+                .map(slot)
+                .fold((i64::MAX, i64::MIN), |(a, b), s| (a.min(s), b.max(s)));
+            let mut fractions = vec![0.0; (hi - lo + 1) as usize];
+            for (i, v) in x.iter().enumerate() {
+                fractions[(slot(i) - lo) as usize] += v * v / energy;
+            }
+            Ok(BandEnvelope {
+                first_slot: lo,
+                fractions,
+            })
+        })
+        .collect()
+}
+
 /// The impact moment of a force record: the sample of the largest |F − F₀|.
 pub fn peak_index(force_n: &[f64], static_load_n: f64) -> usize {
     force_n
@@ -147,59 +197,6 @@ pub fn peak_index(force_n: &[f64], static_load_n: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The envelopes as first written: per band, the weights mapped over the whole grid,
-    /// [`Spectrum::inverse`], and each sample's slot computed again. [`band_envelopes`]
-    /// must give the same numbers, bit for bit.
-    pub(super) fn band_envelopes_full_grid(
-        force: &Spectrum,
-        peak_index: usize,
-        bands: &[ThirdOctave],
-        step_s: f64,
-    ) -> Result<Vec<BandEnvelope>> {
-        let df = force.df();
-        let n = force.n as i64;
-        bands
-            .iter()
-            .map(|b| {
-                let (f1, f2) = (b.lower_hz(), b.upper_hz());
-                let filtered = force.map(|k, _, v| {
-                    let (lo, hi) = force.bin_interval_hz(k);
-                    let overlap = (hi.min(f2) - lo.max(f1)).max(0.0);
-                    if k == 0 || overlap == 0.0 {
-                        C64::new(0.0, 0.0)
-                    } else {
-                        v * (overlap / df).sqrt()
-                    }
-                });
-                let x = filtered.inverse()?;
-                let energy: f64 = x.iter().map(|v| v * v).sum::<f64>();
-                if !(energy > 0.0 && energy.is_finite()) {
-                    return Ok(BandEnvelope::impulse());
-                }
-                let slot_of = |i: usize| {
-                    let mut rel = i as i64 - peak_index as i64;
-                    if rel >= n / 2 {
-                        rel -= n;
-                    } else if rel < -n / 2 {
-                        rel += n;
-                    }
-                    (rel as f64 * force.dt / step_s).floor() as i64
-                };
-                let (lo, hi) = (0..x.len())
-                    .map(slot_of)
-                    .fold((i64::MAX, i64::MIN), |(a, b), s| (a.min(s), b.max(s)));
-                let mut fractions = vec![0.0; (hi - lo + 1) as usize];
-                for (i, v) in x.iter().enumerate() {
-                    fractions[(slot_of(i) - lo) as usize] += v * v / energy;
-                }
-                Ok(BandEnvelope {
-                    first_slot: lo,
-                    fractions,
-                })
-            })
-            .collect()
-    }
 
     /// An impact-like record: a decaying mix of tones from 40 Hz to 9 kHz on noise-free
     /// samples, so every band of 50 Hz – 10 kHz has energy.

@@ -44,7 +44,7 @@ pub mod rows;
 pub mod sound;
 pub mod weighting;
 
-pub use envelope::{band_envelopes, peak_index, BandEnvelope};
+pub use envelope::{band_envelopes, band_envelopes_full_grid, peak_index, BandEnvelope};
 pub use impulsive::Impulsiveness;
 pub use rows::passby_rows;
 
