@@ -463,6 +463,43 @@ fn truncated_or_half_written_parts_are_incomplete() {
     assert!(report.incomplete_parts.is_empty());
 }
 
+/// Consolidation copies a part's encoded chunks without decoding them: a part whose data
+/// file has another table's schema must not be copied into the force table but treated as
+/// unreadable, the job keeping its earlier rows.
+#[test]
+fn a_part_with_another_tables_schema_is_unreadable_and_the_earlier_rows_stay() {
+    let dir = tempfile::tempdir().unwrap();
+    write_jobs(dir.path(), &[0, 1, 3]);
+    consolidate(dir.path(), &order(), &extra_decl()).unwrap();
+    let before = bytes(dir.path());
+    // Job 0 run again, but its force part holds a spectra table (a valid Parquet file).
+    write_jobs(dir.path(), &[0]);
+    let force0 = dir
+        .path()
+        .join(PARTS_DIR)
+        .join(format!("{}.force.parquet", ORDER[0]));
+    let spectra0 = dir
+        .path()
+        .join(PARTS_DIR)
+        .join(format!("{}.spectra.parquet", ORDER[0]));
+    fs::copy(&spectra0, &force0).unwrap();
+    let report = consolidate(dir.path(), &order(), &extra_decl()).unwrap();
+    assert_eq!(report.incomplete_parts, vec![ORDER[0].to_string()]);
+    assert_eq!(
+        (report.jobs, report.from_parts, report.from_existing),
+        (3, 0, 3)
+    );
+    assert_eq!(
+        bytes(dir.path()),
+        before,
+        "the earlier rows of job 0, copied from the tables, byte for byte"
+    );
+    assert!(
+        force0.exists(),
+        "a fresh unreadable part is kept for its writer"
+    );
+}
+
 #[test]
 fn a_rerun_part_replaces_the_consolidated_row() {
     let dir = tempfile::tempdir().unwrap();

@@ -175,14 +175,21 @@ impl<'a> Reader<'a> {
             .collect())
     }
 
-    /// `n` values (decoded in parallel: a Green's set holds ~10⁸).
+    /// `n` values (decoded in parallel, in blocks of 2¹⁶ whose loop the compiler
+    /// vectorises: a Green's set holds ~10⁸).
     pub fn i16s(&mut self, n: usize) -> Result<Vec<i16>> {
         use rayon::prelude::*;
+        const BLOCK: usize = 1 << 16;
         let raw = self.take(checked_len(n, 2, self)?)?;
-        Ok(raw
-            .par_chunks_exact(2)
-            .map(|c| i16::from_le_bytes([c[0], c[1]]))
-            .collect())
+        let mut out = vec![0i16; n];
+        out.par_chunks_mut(BLOCK)
+            .zip(raw.par_chunks(2 * BLOCK))
+            .for_each(|(values, bytes)| {
+                for (v, c) in values.iter_mut().zip(bytes.chunks_exact(2)) {
+                    *v = i16::from_le_bytes([c[0], c[1]]);
+                }
+            });
+        Ok(out)
     }
 
     /// What [`Writer::sized_bytes`] wrote.
@@ -251,6 +258,26 @@ mod tests {
         assert_eq!(r.f32().unwrap(), 0.25);
         assert_eq!(r.i16s(2).unwrap(), vec![-3, 4]);
         assert_eq!(r.json::<serde_json::Value>().unwrap()["a"], 1);
+        r.finish().unwrap();
+    }
+
+    #[test]
+    fn many_i16s_across_decode_blocks_round_trip() {
+        // Not a multiple of the block: the last block is short; extremes and signs.
+        let v: Vec<i16> = (0..(3 << 16) + 17)
+            .map(|i: i32| match i % 5 {
+                0 => i16::MIN,
+                1 => i16::MAX,
+                _ => (i.wrapping_mul(7919) % 65_536 - 32_768) as i16,
+            })
+            .collect();
+        let mut w = Writer::default();
+        w.i16s(&v);
+        w.u8(9);
+        let b = w.into_bytes();
+        let mut r = Reader::new(&b, "many");
+        assert_eq!(r.i16s(v.len()).unwrap(), v);
+        assert_eq!(r.u8().unwrap(), 9);
         r.finish().unwrap();
     }
 

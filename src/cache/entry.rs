@@ -214,20 +214,42 @@ fn read_data(path: &Path, kf: &KeyFile) -> std::result::Result<Vec<u8>, String> 
     }
     let capacity = usize::try_from(payload_len)
         .map_err(|_| "data.bin too large for this machine".to_string())?;
-    let mut payload = Vec::with_capacity(capacity);
-    file.take(payload_len + 1)
-        .read_to_end(&mut payload)
-        .map_err(|e| format!("cannot read data.bin: {e}"))?;
-    if payload.len() as u64 != payload_len {
-        return Err(format!(
-            "data.bin changed while being read ({} payload bytes)",
-            payload.len()
-        ));
-    }
+    let payload = read_payload(&file, capacity)?;
     if checksum(&payload) != header.blake3 {
         return Err("data.bin payload checksum mismatch".into());
     }
     Ok(payload)
+}
+
+/// Bytes read at once by one task of [`read_payload`].
+const READ_BLOCK: usize = 8 << 20;
+
+/// The `len` payload bytes after the header of `file`, read in blocks of [`READ_BLOCK`]
+/// on the rayon pool (positioned reads: a warm Green's set is ~190 MB, whose copy out of
+/// the page cache and first touch of the pages took ~0.1 s on one core at the start of
+/// every run); Err if the file ends early or has grown (changed while being read).
+fn read_payload(file: &File, len: usize) -> std::result::Result<Vec<u8>, String> {
+    use rayon::prelude::*;
+    use std::os::unix::fs::FileExt;
+    let mut payload = vec![0u8; len];
+    payload
+        .par_chunks_mut(READ_BLOCK)
+        .enumerate()
+        .try_for_each(|(i, block)| {
+            let at = (DATA_HEADER_BYTES + i * READ_BLOCK) as u64;
+            file.read_exact_at(block, at)
+        })
+        .map_err(|e| match e.kind() {
+            io::ErrorKind::UnexpectedEof => "data.bin changed while being read (shorter)".into(),
+            _ => format!("cannot read data.bin: {e}"),
+        })?;
+    let mut more = [0u8; 1];
+    let end = (DATA_HEADER_BYTES + len) as u64;
+    match file.read_at(&mut more, end) {
+        Ok(0) => Ok(payload),
+        Ok(_) => Err("data.bin changed while being read (longer)".into()),
+        Err(e) => Err(format!("cannot read data.bin: {e}")),
+    }
 }
 
 /// Lowercase hex of bytes.

@@ -4,11 +4,17 @@
 //! rayon pool, and no task ever waits for another task.
 //!
 //! ```text
-//! group g:  [obtain set g: cache hit (decode) or build (par_iter inside)] ─► spawn job tasks
-//! job task: run the job ─► write its part ─► count, report ("ok" only once saved)
-//!           ─► last job of g? open group g+k
+//! group g:  [obtain set g ∥ the group's other artefacts] ─► spawn job tasks
+//! job task: run the job ─► encode its part ─► queue it ─► last job of g? open group g+k
+//! saver:    write the part, fsync ─► count, report ("ok" only once saved)
 //! ```
 //!
+//! - **Disk waits off the pool.** The parts are written by threads outside the pool
+//!   (the savers, one per four workers: [`savers`]), fed through a bounded queue
+//!   ([`SAVE_QUEUE`] finished jobs): a worker never sleeps in an fsync, it starts its
+//!   next job. A local disk serialises concurrent fsyncs anyway, so one saver loses
+//!   nothing there; the workers wait only when the queue is full (a disk slower than the
+//!   jobs), which bounds the memory. The run ends once the savers have written every part.
 //! - **Once per set.** Jobs are grouped by [`super::artifacts::group_key`]; one task per
 //!   group obtains the artefacts ([`crate::green::load_or_build`], …), and every job of the
 //!   group gets them from that task. Jobs that start at the same moment therefore share one
@@ -28,8 +34,9 @@
 //!   once per run, not once per group, and freed when the last job of the last group
 //!   needing it drops its `Arc`. With `max_open = threads + 1` the pool stays busy even
 //!   when every group has a single job. The first group is opened alone and opens the
-//!   others once it has its artefacts, so that they take its Green's set from memory
-//!   rather than decode it at the same moment.
+//!   others as soon as its Green's set is in memory, so that they take the set from it
+//!   rather than decode it at the same moment; a group obtains its set and its other
+//!   artefacts at once (`rayon::join`: they do not depend on each other).
 //! - **Determinism.** A job's rows depend only on its parameters and its set (the set's
 //!   build is itself deterministic: `par_iter` collects in order), never on which thread
 //!   ran it or when; the tables are put in study order by consolidation.
@@ -39,6 +46,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
+
+use crossbeam::channel::{bounded, Sender};
 
 use super::job::{panic_message, run_job};
 use super::progress::Progress;
@@ -132,7 +141,24 @@ pub(crate) struct Scheduler<'a> {
     max_open: usize,
     /// Whether the first group has obtained its artefacts (and opened the others).
     primed: std::sync::atomic::AtomicBool,
+    /// The queue of the threads that write the parts ([`Scheduler::run`]).
+    saver: std::sync::OnceLock<Sender<Option<Finished<'a>>>>,
 }
+
+/// A finished job on its way to the disk: its runs row and its encoded part (or why it
+/// could not be encoded).
+type Finished<'a> = (&'a Job, store::RunRow, crate::Result<store::EncodedPart>);
+
+/// Saver threads for `threads` workers: one per four (a part is ~7 fsyncs; one saver
+/// keeps up with a few workers on a local disk, more overlap the waits of a slow shared
+/// file system).
+fn savers(threads: usize) -> usize {
+    threads.div_ceil(4).max(1)
+}
+
+/// Finished jobs waiting for the savers at most (their parts in memory, ~0.2 MB each);
+/// a worker that finds the queue full waits for the disk.
+const SAVE_QUEUE: usize = 8;
 
 impl<'a> Scheduler<'a> {
     pub fn new(
@@ -165,19 +191,58 @@ impl<'a> Scheduler<'a> {
             held: Mutex::default(),
             max_open: 1,
             primed: std::sync::atomic::AtomicBool::new(false),
+            saver: std::sync::OnceLock::new(),
         }
     }
 
     /// Runs every job on the current rayon pool, at most `max_open` groups at a time;
     /// returns when all are done. Err: a part could not be written (the other jobs ran).
     ///
-    /// The first group is opened alone and opens the others once its artefacts are there:
+    /// The first group is opened alone and opens the others once its Green's set is there:
     /// groups started together would each read and decode the same Green's set (a parallel
     /// decode each, sharing the cores: the second one is pure waste), where the later ones
     /// now take it from the first.
+    ///
+    /// The parts are written by threads of their own, outside the pool: a worker encodes
+    /// its job's part (computation) and hands it over, a saver writes and fsyncs it
+    /// (waiting on the disk, which serialises the fsyncs of concurrent writers anyway) and
+    /// only then counts and reports the job. The workers go on with the next job meanwhile.
     pub fn run(mut self, max_open: usize) -> crate::Result<Counts> {
         self.max_open = max_open.max(1).min(self.groups.len());
-        rayon::scope(|s| self.open_next(s));
+        let (tx, rx) = bounded::<Option<Finished<'a>>>(SAVE_QUEUE);
+        let this = &self;
+        std::thread::scope(|ts| {
+            let started: Vec<_> = (0..savers(rayon::current_num_threads()))
+                .map_while(|i| {
+                    let rx = rx.clone();
+                    std::thread::Builder::new()
+                        .name(format!("railimpact-saver-{i}"))
+                        .spawn_scoped(ts, move || {
+                            while let Ok(Some(done)) = rx.recv() {
+                                this.save(done);
+                            }
+                        })
+                        .ok()
+                })
+                .collect();
+            // Without a saver (no thread to spare) the workers write their parts
+            // themselves; if every saver has died the sends fail and they do the same.
+            drop(rx);
+            if !started.is_empty() {
+                let _ = this.saver.set(tx);
+            }
+            rayon::scope(|s| this.open_next(s));
+            if let Some(tx) = this.saver.get() {
+                for _ in &started {
+                    let _ = tx.send(None);
+                }
+            }
+            for saver in started {
+                if let Err(p) = saver.join() {
+                    std::panic::resume_unwind(p);
+                }
+            }
+        });
         if let Some(e) = self
             .write_error
             .into_inner()
@@ -203,12 +268,8 @@ impl<'a> Scheduler<'a> {
     /// Obtains group `g`'s artefacts, then spawns its jobs.
     fn start_group<'s>(&'s self, g: usize, s: &rayon::Scope<'s>) {
         let group = &self.groups[g];
-        let green = Arc::new(self.obtain(group));
-        if !self.primed.swap(true, Ordering::AcqRel) {
-            for _ in 1..self.max_open {
-                self.open_next(s);
-            }
-        }
+        let green = Arc::new(self.obtain(group, s));
+        self.prime(s);
         if green.is_ok() {
             let shared = group.jobs.len().saturating_sub(1) as u64;
             self.memory_hits.fetch_add(shared, Ordering::Relaxed);
@@ -226,8 +287,25 @@ impl<'a> Scheduler<'a> {
         }
     }
 
+    /// Opens the groups after the first, once (by the first group, as soon as its Green's
+    /// set is in memory, or when it has failed to get it).
+    fn prime<'s>(&'s self, s: &rayon::Scope<'s>) {
+        if !self.primed.swap(true, Ordering::AcqRel) {
+            for _ in 1..self.max_open {
+                self.open_next(s);
+            }
+        }
+    }
+
     /// The group's artefacts from the cache or built; errors and panics become the reason.
-    fn obtain(&self, group: &Group) -> ArtifactsResult {
+    ///
+    /// The Green's set and the other artefacts are obtained at the same time (neither
+    /// needs the other: a cold set is built in parallel, a warm one read and decoded in
+    /// parallel, while the crossing, the contact table and the noise stage are serial
+    /// work); the first group opens the others as soon as its set is there, so that they
+    /// prepare their own artefacts meanwhile. The set's report line comes first, then the
+    /// others' in their order, as when they were obtained one after the other.
+    fn obtain<'s>(&'s self, group: &Group, s: &rayon::Scope<'s>) -> ArtifactsResult {
         let key = group.key.as_ref().map_err(Clone::clone)?;
         let job = group.jobs[0];
         // The last group of its set lets the set go with its jobs; the others keep it for
@@ -237,23 +315,40 @@ impl<'a> Scheduler<'a> {
             .get(key)
             .is_none_or(|n| n.fetch_sub(1, Ordering::AcqRel) == 1);
         self.progress.building(true);
+        let lines: Mutex<Vec<String>> = Mutex::default();
         let built = catch_unwind(AssertUnwindSafe(|| -> crate::Result<Artifacts> {
-            let green = match self.greens.get(key) {
-                Some(sg) => {
-                    self.memory_hits.fetch_add(1, Ordering::Relaxed);
-                    sg
-                }
-                None => {
-                    let sg = self.obtain_green(job)?;
-                    self.greens.put(key, &sg);
-                    sg
-                }
-            };
-            if !last {
-                self.hold(key, Some(&green));
+            let (green, rest) = rayon::join(
+                || -> crate::Result<Arc<StationaryGreen>> {
+                    let green = match self.greens.get(key) {
+                        Some(sg) => {
+                            self.memory_hits.fetch_add(1, Ordering::Relaxed);
+                            sg
+                        }
+                        None => {
+                            let sg = self.obtain_green(job)?;
+                            self.greens.put(key, &sg);
+                            sg
+                        }
+                    };
+                    if !last {
+                        self.hold(key, Some(&green));
+                    }
+                    self.prime(s);
+                    Ok(green)
+                },
+                || {
+                    let report = |line: &str| {
+                        let mut lines = lines.lock().unwrap_or_else(|e| e.into_inner());
+                        lines.push(line.to_owned());
+                    };
+                    artifacts::obtain_rest(self.loaded, self.cache, job, &report)
+                },
+            );
+            let green = green?;
+            for line in lines.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+                self.progress.header(line);
             }
-            let report = |line: &str| self.progress.header(line);
-            artifacts::obtain_rest(self.loaded, self.cache, job, green, &report)
+            Ok(rest?.with(green))
         }));
         self.progress.building(false);
         if last {
@@ -282,11 +377,12 @@ impl<'a> Scheduler<'a> {
         Ok(sg)
     }
 
-    /// Runs one job, writes its part at once, counts and reports it. A job whose part
-    /// could not be written is reported failed ("results not saved"), never ok; after
-    /// the first such failure (a full disk, say) the jobs not yet started are not run
-    /// (their results could not be saved either) and the run ends with that error.
-    fn finish_job(&self, job: &Job, green: &ArtifactsResult) {
+    /// Runs one job, encodes its part and hands it to the saver ([`Scheduler::save`]
+    /// writes it, then counts and reports the job). A job whose part could not be written
+    /// is reported failed ("results not saved"), never ok; after the first such failure (a
+    /// full disk, say) the jobs not yet started are not run (their results could not be
+    /// saved either) and the run ends with that error.
+    fn finish_job(&self, job: &'a Job, green: &ArtifactsResult) {
         if self.write_failed() {
             self.failed.fetch_add(1, Ordering::Relaxed);
             self.progress
@@ -294,25 +390,38 @@ impl<'a> Scheduler<'a> {
             return;
         }
         let _ = crate::fault::point("job.start");
-        let mut out = run_job(self.loaded, job, green);
+        let out = run_job(self.loaded, job, green);
         let _ = crate::fault::point("job.end");
-        let written = store::write_job_part_with(
-            self.out_dir,
-            &out.row,
-            &out.force,
-            &out.spectra,
-            &out.passby,
-        );
-        let failed = out.row.status == store::JobStatus::Failed || written.is_err();
+        let part = store::encode_job_part(&out.row, &out.force, &out.spectra, &out.passby);
+        let done = (job, out.row, part);
+        match self.saver.get() {
+            Some(tx) => {
+                if let Err(e) = tx.send(Some(done)) {
+                    // The saver is gone (it panicked): save here rather than lose the job.
+                    if let Some(done) = e.0 {
+                        self.save(done);
+                    }
+                }
+            }
+            None => self.save(done),
+        }
+    }
+
+    /// Writes a finished job's part, then counts and reports the job: ok only once its
+    /// part is on the disk. A part that could not be encoded or written makes the job
+    /// failed ("results not saved") and is the run's error.
+    fn save(&self, (job, mut row, part): Finished<'_>) {
+        let written = part.and_then(|p| p.write(self.out_dir));
+        let failed = row.status == store::JobStatus::Failed || written.is_err();
         if let Err(e) = written {
-            out.row.status = store::JobStatus::Failed;
-            out.row.error = Some(format!("results not saved: {e}"));
+            row.status = store::JobStatus::Failed;
+            row.error = Some(format!("results not saved: {e}"));
             let mut slot = self.write_error.lock().unwrap_or_else(|e| e.into_inner());
             slot.get_or_insert(e);
         }
         let counter = if failed { &self.failed } else { &self.ok };
         counter.fetch_add(1, Ordering::Relaxed);
-        self.progress.job_done(job, &out.row);
+        self.progress.job_done(job, &row);
     }
 
     /// Keeps `sg` alive as the set of `key` (None: lets it go).

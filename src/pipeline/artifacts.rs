@@ -83,15 +83,36 @@ impl GreenShare {
     }
 }
 
+/// The artefacts of a group other than the Green's set ([`Rest::with`] adds it).
+pub(crate) struct Rest {
+    wheel: Option<FlexibleWheel>,
+    crossing: Option<JobCrossing>,
+    table: Option<Arc<ContactTable>>,
+    noise: NoisePrep,
+}
+
+impl Rest {
+    /// The group's artefacts with its Green's set.
+    pub fn with(self, green: Arc<StationaryGreen>) -> Artifacts {
+        Artifacts {
+            green,
+            wheel: self.wheel,
+            crossing: self.crossing,
+            table: self.table,
+            noise: self.noise,
+        }
+    }
+}
+
 /// The artefacts of a group other than the Green's set, in order; `report` receives one
-/// line per artefact obtained.
+/// line per artefact obtained. None of them depends on the Green's set, so the two are
+/// obtained at the same time (the scheduler's `obtain`).
 pub(crate) fn obtain_rest(
     loaded: &LoadedStudy,
     cache: &Cache,
     job: &Job,
-    green: Arc<StationaryGreen>,
     report: &dyn Fn(&str),
-) -> crate::Result<Artifacts> {
+) -> crate::Result<Rest> {
     let f = &job.file;
     let origin = loaded.origin();
     let (wheel, modes) = match f.vehicle.wheel {
@@ -158,8 +179,7 @@ pub(crate) fn obtain_rest(
     if !noise.radiates() {
         report("noise: the lumped track has no radiation model: contact-force and equivalent-roughness spectra only, no dB(A)");
     }
-    Ok(Artifacts {
-        green,
+    Ok(Rest {
         wheel,
         crossing,
         table,

@@ -9,12 +9,17 @@
 //!   order in which parts were written, and the writer sets no timestamp: the same inputs
 //!   give byte-identical files (consolidating again from the tables alone gives the same
 //!   bytes too).
+//! - **Copied, not encoded again.** A job's rows are appended to each data table as the
+//!   column chunks its part holds (compressed pages, statistics, page indexes), copied
+//!   without decoding ([`super::chunks`]: parts and tables share the writer properties
+//!   and the Parquet schema, one row group per job); a job without a part has its row
+//!   groups copied from the previous table the same way. A part is opened and its footer,
+//!   schema and chunk extents checked; one that fails is treated as unreadable (below).
 //! - **Bounded memory.** The data tables are streamed in windows of
-//!   [`CONSOLIDATE_WINDOW`] jobs: the window's rows are read in parallel (from each job's
-//!   part, or from its row groups in the previous table), written as one row group per
-//!   job by the four tables' writers at once, and dropped, so at most one window's data
-//!   rows are held. Each writer gets the same batches in the same order as one job after
-//!   the other would give it: the same bytes.
+//!   [`CONSOLIDATE_WINDOW`] jobs: the window's parts are opened and checked in parallel
+//!   while the previous window is appended by the four tables' writers at once; at most
+//!   two windows' parts are open, and no rows are held. Each writer gets the same chunks
+//!   in the same order as one job after the other would give it: the same bytes.
 //!   Only the runs rows (a few hundred bytes per job) and one row-group index per job are
 //!   kept for the whole study.
 //! - **Crash safety.** All tables are written to temporary names, fsynced, and
@@ -35,18 +40,19 @@
 //!   `O_EXCL` lock file with owner and heartbeat, safe on NFS: [`crate::io::lock`])
 //!   serialises consolidations of one folder (and the drawing of its figures); parts may
 //!   be written meanwhile (those not yet listed are kept; a part replaced after it was
-//!   read is kept too, for its writer's own consolidation).
+//!   read is kept too, for its writer's own consolidation: each file is moved aside and
+//!   deleted only if it is the one read, so a newer file renamed in at that moment stays).
 
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use arrow_array::RecordBatch;
 use arrow_schema::SchemaRef;
 use rayon::prelude::*;
 
+use super::chunks::{CopyWriter, Encoded};
 use super::encode::runs_batch;
-use super::parquet_io::{read, row_group_jobs, StreamWriter};
+use super::parquet_io::{row_group_jobs_of, StreamWriter};
 use super::parts::{
     part_path, read_consolidated_runs, remove_part, scan_parts, DATA_TABLES, FORCE_FILE, PARTS_DIR,
     RUNS_FILE, SPECTRA_FILE,
@@ -108,47 +114,114 @@ enum Source {
     Existing,
 }
 
-/// Row groups of each job in an existing one-job-per-row-group table.
-fn row_group_index(path: &Path) -> Result<HashMap<String, Vec<usize>>> {
-    let mut index: HashMap<String, Vec<usize>> = HashMap::new();
-    if path.exists() {
-        for (i, job) in row_group_jobs(path)?.into_iter().enumerate() {
-            index.entry(job).or_default().push(i);
-        }
-    }
-    Ok(index)
+/// A previous data table, opened once: its footer, each job's row groups, and whether
+/// its Parquet schema is the table's (checked when a job needs its rows).
+struct OldTable {
+    file: Encoded,
+    index: HashMap<String, Vec<usize>>,
+    schema: std::result::Result<(), String>,
 }
 
-/// A job's rows of each data table, from its part or from the previous tables.
-fn load_job(
+impl OldTable {
+    /// The table at `path` (None: there is none).
+    fn open(path: &Path, schema: &SchemaRef) -> Result<Option<Self>> {
+        if !path.exists() {
+            return Ok(None);
+        }
+        let file = Encoded::open(path)?;
+        let mut index: HashMap<String, Vec<usize>> = HashMap::new();
+        for (i, job) in row_group_jobs_of(file.metadata(), path)?
+            .into_iter()
+            .enumerate()
+        {
+            index.entry(job).or_default().push(i);
+        }
+        let schema = file.check_schema(schema).map_err(|e| e.to_string());
+        Ok(Some(Self {
+            file,
+            index,
+            schema,
+        }))
+    }
+}
+
+/// A job's row groups in one data table, in the file they are encoded in.
+enum Chunks<'a> {
+    /// Every row group of the job's part file.
+    Part(Encoded),
+    /// Row groups of the previous table.
+    Old(&'a Encoded, Vec<usize>),
+}
+
+impl Chunks<'_> {
+    fn copy_to(&self, w: &mut CopyWriter) -> Result<u64> {
+        match self {
+            Chunks::Part(e) => w.copy(e, &e.all_row_groups()),
+            Chunks::Old(e, groups) => w.copy(e, groups),
+        }
+    }
+}
+
+/// A job's row groups of each data table (None: it has no rows there), from its part or
+/// from the previous tables. A part is opened and checked (footer, schema, chunks within
+/// the file) but not decoded: its chunks are copied as they are ([`super::chunks`]).
+fn load_job<'a>(
     dir: &Path,
     id: &str,
     source: &Source,
-    old: &[(&Path, &HashMap<String, Vec<usize>>)],
+    old: &'a [Option<OldTable>; 4],
     schemas: &[SchemaRef; 4],
-) -> Result<JobData> {
-    let mut out: JobData = Default::default();
+) -> Result<JobData<'a>> {
+    let mut out: JobData<'a> = Default::default();
     for (k, table) in DATA_TABLES.iter().enumerate() {
         out[k] = match source {
-            Source::Part => read(&part_path(dir, id, table), None, &schemas[k])?,
-            Source::Existing => match old[k].1.get(id) {
-                Some(groups) => read(old[k].0, Some(groups.clone()), &schemas[k])?,
-                None => Vec::new(),
+            Source::Part => {
+                let e = Encoded::open(&part_path(dir, id, table))?;
+                e.check_schema(&schemas[k])?;
+                Some(Chunks::Part(e))
+            }
+            Source::Existing => match old[k].as_ref() {
+                Some(t) => match t.index.get(id) {
+                    Some(groups) => {
+                        t.schema.clone().map_err(Error::Store)?;
+                        Some(Chunks::Old(&t.file, groups.clone()))
+                    }
+                    None => None,
+                },
+                None => None,
             },
         };
     }
     Ok(out)
 }
 
-/// Jobs read ahead together by consolidation (their tables in memory at once).
+/// Jobs read ahead together by consolidation (their parts open at once).
 const CONSOLIDATE_WINDOW: usize = 16;
 
-/// One job's batches of [`DATA_TABLES`], in that order.
-type JobData = [Vec<RecordBatch>; 4];
+/// One job's row groups of [`DATA_TABLES`], in that order.
+type JobData<'a> = [Option<Chunks<'a>>; 4];
 
 /// A job's data read from its part (if it has one) and from the earlier tables (if the
 /// part is missing or unreadable and the tables have the job).
-type JobLoads = (Option<Result<JobData>>, Option<Result<JobData>>);
+type JobLoads<'a> = (Option<Result<JobData<'a>>>, Option<Result<JobData<'a>>>);
+
+/// Appends a window's jobs to the four data tables, each job's row groups copied, the
+/// writers at once; the rows each table received.
+fn write_window(writers: &mut [CopyWriter], taken: &[(RunRow, JobData)]) -> Vec<Result<u64>> {
+    writers
+        .par_iter_mut()
+        .enumerate()
+        .map(|(k, w)| {
+            let mut n = 0u64;
+            for (_, data) in taken {
+                if let Some(chunks) = &data[k] {
+                    n += chunks.copy_to(w)?;
+                }
+            }
+            Ok(n)
+        })
+        .collect()
+}
 
 /// Threads that delete parts. An unlink of a file whose blocks were fsynced can wait on
 /// the disk for milliseconds (a few ms each on a file system mounted with `discard`:
@@ -294,15 +367,9 @@ pub fn consolidate_locked(
         .map(|r| (r.job_id.clone(), r))
         .collect();
     let paths = DATA_FILES.map(|f| dir.join(f));
-    let indices = paths
-        .iter()
-        .map(|p| row_group_index(p))
-        .collect::<Result<Vec<_>>>()?;
-    let old: Vec<(&Path, &HashMap<String, Vec<usize>>)> = paths
-        .iter()
-        .map(PathBuf::as_path)
-        .zip(indices.iter())
-        .collect();
+    let schemas = data_schemas();
+    let [a, b, c, d] = [0, 1, 2, 3].map(|k| OldTable::open(&paths[k], &schemas[k]));
+    let old: [Option<OldTable>; 4] = [a?, b?, c?, d?];
 
     // Final order: study order first (deduplicated), then the rest sorted by id.
     let position = study_positions(job_order);
@@ -321,21 +388,22 @@ pub fn consolidate_locked(
         .filter(|id| !position.contains_key(id.as_str()))
         .count();
 
-    let schemas = data_schemas();
     let mut writers = paths
         .iter()
         .zip(&schemas)
-        .map(|(p, s)| StreamWriter::create(p, s.clone()))
+        .map(|(p, s)| CopyWriter::create(p, s.clone()))
         .collect::<Result<Vec<_>>>()?;
     let mut rows: Vec<RunRow> = Vec::with_capacity(ids.len());
     let mut consumed: Vec<&str> = Vec::new();
     let mut incomplete: Vec<String> = scan.incomplete.clone();
-    // Jobs in windows: the window's parts (or earlier rows) are read in parallel, then each
-    // table's writer takes the window's jobs in order, the four writers at once. The files
-    // are the same bytes as one job after the other (each writer sees the same batches and
-    // row groups in the same order); the decisions below stay in job order.
-    for window in ids.chunks(CONSOLIDATE_WINDOW) {
-        let loads: Vec<JobLoads> = window
+    // Jobs in windows: the window's parts (or earlier rows) are opened in parallel, then each
+    // table's writer takes the window's jobs in order, the four writers at once, while the
+    // next window is read. The files are the same bytes as one job after the other (each
+    // writer copies the same chunks in the same order); the decisions below stay in job
+    // order.
+    let windows: Vec<&[String]> = ids.chunks(CONSOLIDATE_WINDOW).collect();
+    let read_window = |window: &[String], existing: &HashMap<String, RunRow>| -> Vec<JobLoads> {
+        window
             .par_iter()
             .map(|id| {
                 let part = scan
@@ -347,7 +415,11 @@ pub fn consolidate_locked(
                     need_existing.then(|| load_job(dir, id, &Source::Existing, &old, &schemas));
                 (part, earlier)
             })
-            .collect();
+            .collect()
+    };
+    let mut next = windows.first().map(|w| read_window(w, &existing));
+    for (i, window) in windows.iter().enumerate() {
+        let loads = next.take().expect("each window is read before its turn");
         let mut taken: Vec<(RunRow, JobData)> = Vec::with_capacity(window.len());
         for (id, (part, earlier)) in window.iter().zip(loads) {
             match (scan.complete.get(id), part) {
@@ -369,21 +441,14 @@ pub fn consolidate_locked(
                 }
             }
         }
-        let written: Vec<Result<u64>> = writers
-            .par_iter_mut()
-            .enumerate()
-            .map(|(k, w)| {
-                let mut n = 0u64;
-                for (_, data) in &taken {
-                    for b in &data[k] {
-                        n += b.num_rows() as u64;
-                        w.write(b)?;
-                    }
-                    w.end_row_group()?;
-                }
-                Ok(n)
-            })
-            .collect();
+        // The next window's ids are not in this one, so reading them now sees `existing`
+        // as the sequential order would.
+        let following = windows.get(i + 1);
+        let (written, read) = rayon::join(
+            || write_window(&mut writers, &taken),
+            || following.map(|w| read_window(w, &existing)),
+        );
+        next = read;
         let counters = [
             &mut report.force_rows,
             &mut report.spectra_rows,
@@ -414,7 +479,7 @@ pub fn consolidate_locked(
         || {
             writers
                 .into_par_iter()
-                .map(StreamWriter::finish)
+                .map(CopyWriter::finish)
                 .collect::<Vec<_>>()
         },
         || runs_w.finish(),

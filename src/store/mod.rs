@@ -26,6 +26,7 @@
 //! Rows are [`RunRow`], [`ForceRows`] and [`SpectrumRow`]; a failed job is a `RunRow` with
 //! status failed, the error text, null physics values, and empty force rows and spectra.
 
+pub mod chunks;
 pub mod consolidate;
 pub mod decode;
 pub mod encode;
@@ -46,8 +47,8 @@ pub use consolidate::{
 pub use export::{write_csv, write_table, Column};
 pub use manifest::{rfc3339_utc, write_manifest, CacheCounts, JobCounts, Manifest};
 pub use parts::{
-    completed_jobs, scan_parts, write_job_part, write_job_part_with, PartScan, FORCE_FILE,
-    PARTS_DIR, RUNS_FILE, SPECTRA_FILE,
+    completed_jobs, encode_job_part, scan_parts, write_job_part, write_job_part_with, EncodedPart,
+    PartScan, FORCE_FILE, PARTS_DIR, RUNS_FILE, SPECTRA_FILE,
 };
 pub use passby::{PassByHistory, PassByRow, PassByRows, PASSBY_FILE, PASSBY_HISTORY_FILE};
 pub use rows::{ExtraValue, ForceRows, JobStatus, RunRow, SpectrumRow};

@@ -21,7 +21,8 @@ fn err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Store(format!("{}: {e}", path.display()))
 }
 
-fn properties() -> WriterProperties {
+/// The writer properties of every table and part.
+pub(crate) fn properties() -> WriterProperties {
     WriterProperties::builder()
         .set_compression(Compression::ZSTD(
             ZstdLevel::try_new(3).expect("zstd level 3 is valid"),
@@ -47,14 +48,14 @@ pub struct StreamWriter {
 impl StreamWriter {
     /// Starts writing `path` (final name) with `schema`.
     pub fn create(path: &Path, schema: SchemaRef) -> Result<Self> {
-        let tmp = temp_path(path);
-        let file = File::options()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-            .map_err(|e| Error::io(path, e))?;
-        let writer = ArrowWriter::try_new(file, schema.clone(), Some(properties()))
-            .map_err(|e| err(path, e))?;
+        let (file, tmp) = create_temp(path)?;
+        let writer = match ArrowWriter::try_new(file, schema.clone(), Some(properties())) {
+            Ok(w) => w,
+            Err(e) => {
+                let _ = fs::remove_file(&tmp);
+                return Err(err(path, e));
+            }
+        };
         Ok(StreamWriter {
             writer: Some(writer),
             schema,
@@ -88,20 +89,40 @@ impl StreamWriter {
     /// Writes the footer and fsyncs; the file becomes visible on [`Pending::commit`].
     pub fn finish(mut self) -> Result<Pending> {
         let writer = self.writer.take().expect("writer is open until finish");
-        let done = crate::fault::point("parquet.write")
-            .map_err(|e| Error::io(&self.path, e))
-            .and_then(|()| writer.into_inner().map_err(|e| err(&self.path, e)))
-            .and_then(|file| file.sync_all().map_err(|e| Error::io(&self.path, e)));
-        if let Err(e) = done {
-            let _ = fs::remove_file(&self.tmp);
-            return Err(e);
-        }
-        Ok(Pending {
-            tmp: std::mem::take(&mut self.tmp),
-            path: self.path.clone(),
-            committed: false,
+        seal(std::mem::take(&mut self.tmp), &self.path, || {
+            writer.into_inner()
         })
     }
+}
+
+/// A fresh temporary file beside `path` (the final name, which errors name) for a writer.
+pub(crate) fn create_temp(path: &Path) -> Result<(File, PathBuf)> {
+    let tmp = temp_path(path);
+    let file = File::options()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)
+        .map_err(|e| Error::io(path, e))?;
+    Ok((file, tmp))
+}
+
+/// Ends a writer's temporary file `tmp` for `path`: `close` writes the footer and hands
+/// the file back, which is fsynced and becomes a [`Pending`] rename; on any error the
+/// temporary file is removed.
+pub(crate) fn seal(
+    tmp: PathBuf,
+    path: &Path,
+    close: impl FnOnce() -> parquet::errors::Result<File>,
+) -> Result<Pending> {
+    let done = crate::fault::point("parquet.write")
+        .map_err(|e| Error::io(path, e))
+        .and_then(|()| close().map_err(|e| err(path, e)))
+        .and_then(|file| file.sync_all().map_err(|e| Error::io(path, e)));
+    if let Err(e) = done {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
+    }
+    Ok(Pending::new(tmp, path.to_path_buf()))
 }
 
 impl Drop for StreamWriter {
@@ -121,6 +142,15 @@ pub struct Pending {
 }
 
 impl Pending {
+    /// The complete temporary file `tmp` that [`Pending::commit`] renames to `path`.
+    pub(crate) fn new(tmp: PathBuf, path: PathBuf) -> Self {
+        Pending {
+            tmp,
+            path,
+            committed: false,
+        }
+    }
+
     /// Renames the temporary file over the final path (atomic). The caller fsyncs the
     /// folder (see [`sync_dir`]) once after its last commit.
     pub fn commit(mut self) -> Result<()> {
@@ -136,6 +166,19 @@ impl Drop for Pending {
             let _ = fs::remove_file(&self.tmp);
         }
     }
+}
+
+/// The bytes of a Parquet file of `batches` (conformed to `schema`), one row group per
+/// batch (empty ones skipped): what [`write_file`] writes.
+pub fn encode_file(schema: SchemaRef, batches: &[RecordBatch]) -> Result<Vec<u8>> {
+    let here = Path::new("(in memory)");
+    let mut w = ArrowWriter::try_new(Vec::new(), schema.clone(), Some(properties()))
+        .map_err(|e| err(here, e))?;
+    for b in batches.iter().filter(|b| b.num_rows() > 0) {
+        w.write(&conform(b, &schema)?).map_err(|e| err(here, e))?;
+        w.flush().map_err(|e| err(here, e))?;
+    }
+    w.into_inner().map_err(|e| err(here, e))
 }
 
 /// Writes `batches` into `path` atomically, one row group per batch (empty ones skipped).

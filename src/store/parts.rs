@@ -14,6 +14,8 @@
 //! [`completed_jobs`] merges the complete parts with the consolidated `runs.parquet`
 //! (parts win: they are newer); see [`super::consolidate()`] for what happens to parts after.
 
+use parquet::file::metadata::ParquetMetaDataReader;
+use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::fs;
 use std::os::unix::fs::MetadataExt;
@@ -25,7 +27,7 @@ pub(crate) type OpenedFile = (PathBuf, u64, SystemTime);
 
 use super::decode::runs_from_batch;
 use super::encode::{force_batch, runs_batch, spectra_batch};
-use super::parquet_io::{open, open_file, read, read_from, StreamWriter};
+use super::parquet_io::{encode_file, open, open_file, read, read_from};
 use super::passby::{passby_batch, passby_history_batch, PassByRows};
 use super::rows::{ForceRows, JobStatus, RunRow, SpectrumRow};
 use crate::io::atomic::{remove_stale_temps, sync_dir, STALE_TEMP_AGE};
@@ -85,6 +87,25 @@ pub fn write_job_part_with(
     spectra: &[SpectrumRow],
     passby: &PassByRows,
 ) -> Result<()> {
+    encode_job_part(row, force, spectra, passby)?.write(dir)
+}
+
+/// A job's part encoded in memory: the bytes of its five files, in write order. Encoding
+/// is computation and writing is waiting on the disk, so a run does the first on its
+/// worker threads and the second on a thread of its own ([`crate::engine`]).
+pub struct EncodedPart {
+    job_id: String,
+    files: Vec<Vec<u8>>,
+}
+
+/// Encodes the part of a job ([`EncodedPart::write`] writes it): the same bytes
+/// [`write_job_part_with`] writes.
+pub fn encode_job_part(
+    row: &RunRow,
+    force: &ForceRows,
+    spectra: &[SpectrumRow],
+    passby: &PassByRows,
+) -> Result<EncodedPart> {
     check_job_id(&row.job_id)?;
     let batches = [
         force_batch(&row.job_id, force)?,
@@ -93,26 +114,70 @@ pub fn write_job_part_with(
         passby_history_batch(&row.job_id, &passby.history)?,
         runs_batch(std::slice::from_ref(row), &row.extra_columns())?,
     ];
-    let parts = dir.join(PARTS_DIR);
-    fs::create_dir_all(&parts).map_err(|e| Error::io(&parts, e))?;
-    let marker = part_path(dir, &row.job_id, "runs");
-    match fs::remove_file(&marker) {
-        Ok(()) => sync_dir(&parts),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-        Err(e) => return Err(Error::io(&marker, e)),
+    let files = batches
+        .iter()
+        .map(|b| encode_file(b.schema(), std::slice::from_ref(b)))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(EncodedPart {
+        job_id: row.job_id.clone(),
+        files,
+    })
+}
+
+impl EncodedPart {
+    pub fn job_id(&self) -> &str {
+        &self.job_id
     }
-    for (table, batch) in TABLES.iter().zip(&batches) {
-        if *table == "runs" {
-            sync_dir(&parts); // data files durable before the marker appears
+
+    /// Writes the part into `<dir>/parts/` (module docs): the old runs file (commit marker)
+    /// removed first, each file to a temporary name, fsynced and renamed, the folder
+    /// fsynced before the runs file and after it.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let parts = dir.join(PARTS_DIR);
+        fs::create_dir_all(&parts).map_err(|e| Error::io(&parts, e))?;
+        let marker = part_path(dir, &self.job_id, "runs");
+        match fs::remove_file(&marker) {
+            Ok(()) => sync_dir(&parts),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(Error::io(&marker, e)),
         }
-        let path = part_path(dir, &row.job_id, table);
-        crate::fault::point(&format!("part.{table}")).map_err(|e| Error::io(&path, e))?;
-        let mut w = StreamWriter::create(&path, batch.schema())?;
-        w.write(batch)?;
-        w.finish()?.commit()?;
+        for (table, bytes) in TABLES.iter().zip(&self.files) {
+            if *table == "runs" {
+                sync_dir(&parts); // data files durable before the marker appears
+            }
+            let path = part_path(dir, &self.job_id, table);
+            crate::fault::point(&format!("part.{table}")).map_err(|e| Error::io(&path, e))?;
+            write_bytes_durably(&path, bytes)?;
+        }
+        sync_dir(&parts);
+        Ok(())
     }
-    sync_dir(&parts);
-    Ok(())
+}
+
+/// Writes `bytes` to a temporary name beside `path`, fsyncs it and renames it over `path`
+/// (the caller fsyncs the folder); on error the temporary file is removed.
+fn write_bytes_durably(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let tmp = crate::io::atomic::temp_path(path);
+    let result = (|| -> Result<()> {
+        let mut file = fs::File::options()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| Error::io(path, e))?;
+        // Half of the file, then the fault point of a Parquet file half written.
+        let (head, tail) = bytes.split_at(bytes.len() / 2);
+        file.write_all(head).map_err(|e| Error::io(path, e))?;
+        crate::fault::point("parquet.write").map_err(|e| Error::io(path, e))?;
+        file.write_all(tail).map_err(|e| Error::io(path, e))?;
+        file.sync_all().map_err(|e| Error::io(path, e))?;
+        drop(file);
+        fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// What is in `<dir>/parts/`.
@@ -188,15 +253,28 @@ pub fn scan_parts(dir: &Path) -> Result<PartScan> {
             .or_default()
             .push((entry.path(), meta.ino(), mtime));
     }
-    for (id, files) in &mut scan.files {
-        match read_complete_part(dir, id) {
-            Some((row, read_files)) => {
+    // Each part's files opened and its runs row read in parallel (five footers per job:
+    // serial, this was a quarter of a warm study's consolidation); the outcome is the same
+    // whatever the order, as the maps are keyed by id and the incomplete list is in id order.
+    let read: Vec<Option<RunRow>> = scan
+        .files
+        .par_iter_mut()
+        .map(|(id, files)| {
+            let row = read_complete_part(dir, id).map(|(row, read_files)| {
                 *files = read_files;
+                row
+            });
+            files.sort();
+            row
+        })
+        .collect();
+    for (id, row) in scan.files.keys().zip(read) {
+        match row {
+            Some(row) => {
                 scan.complete.insert(id.clone(), row);
             }
             None => scan.incomplete.push(id.clone()),
         }
-        files.sort();
     }
     Ok(scan)
 }
@@ -213,12 +291,16 @@ fn read_complete_part(dir: &Path, id: &str) -> Option<(RunRow, Vec<OpenedFile>)>
         let meta = file.metadata().ok()?;
         let mtime = meta.modified().unwrap_or(SystemTime::UNIX_EPOCH);
         files.push((path.clone(), meta.ino(), mtime));
-        open_file(file, &path).ok().map(|b| (b, path))
+        Some((file, path))
     };
+    // The data files' footers are parsed (a truncated or foreign file has none); their
+    // Arrow schemas and contents are consolidation's to check (`super::chunks`).
     for table in DATA_TABLES {
-        opened(table)?;
+        let (file, _) = opened(table)?;
+        ParquetMetaDataReader::new().parse_and_finish(&file).ok()?;
     }
-    let (builder, path) = opened("runs")?;
+    let (file, path) = opened("runs")?;
+    let builder = open_file(file, &path).ok()?;
     let schema = builder.schema().clone();
     let batches = read_from(builder, &path, None, &schema).ok()?;
     let mut rows: Vec<RunRow> = batches
@@ -263,7 +345,7 @@ pub fn completed_jobs(dir: &Path) -> Result<HashMap<String, JobStatus>> {
 }
 
 /// Deletes the files of part `id` (runs file first) if each still has the inode seen in
-/// the scan; returns whether all were removed.
+/// the scan ([`remove_if_same`]); returns whether all were removed.
 pub(crate) fn remove_part(scan: &PartScan, id: &str) -> bool {
     let Some(files) = scan.files.get(id) else {
         return true;
@@ -272,8 +354,99 @@ pub(crate) fn remove_part(scan: &PartScan, id: &str) -> bool {
     ordered.sort_by_key(|(p, _, _)| !p.to_string_lossy().ends_with(".runs.parquet"));
     let mut all = true;
     for (path, ino, _) in ordered {
-        let same = fs::metadata(path).is_ok_and(|m| m.ino() == *ino);
-        all &= same && fs::remove_file(path).is_ok();
+        all &= remove_if_same(path, *ino);
     }
     all
+}
+
+/// Deletes `path` if it is still the file with inode `ino`; true if deleted.
+///
+/// Checking the inode and then deleting by name is a race: another writer of the same job
+/// may rename its newer file over `path` between the two, and the newer file would be
+/// deleted (seen with two processes writing one folder: a part left without its pass-by
+/// history). So the file is first moved aside under a temporary name (atomic: whatever is
+/// at `path` at that instant), its inode checked there, and deleted only if it is the one
+/// seen; a newer file is linked back to `path` unless a still newer one has arrived there
+/// meanwhile (a hard link never replaces), in which case the moved one is stale.
+fn remove_if_same(path: &Path, ino: u64) -> bool {
+    remove_if_same_with(path, ino, || {})
+}
+
+/// [`remove_if_same`] with `meanwhile` run once the file is moved aside (tests: another
+/// writer's rename arriving then).
+fn remove_if_same_with(path: &Path, ino: u64, meanwhile: impl FnOnce()) -> bool {
+    let aside = crate::io::atomic::temp_path(path);
+    if fs::rename(path, &aside).is_err() {
+        return false; // gone already (or not ours to move)
+    }
+    meanwhile();
+    if fs::metadata(&aside).is_ok_and(|m| m.ino() == ino) {
+        return fs::remove_file(&aside).is_ok();
+    }
+    match fs::hard_link(&aside, path) {
+        // Back in place, or a newer file is there: the moved one goes.
+        Ok(()) => drop(fs::remove_file(&aside)),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => drop(fs::remove_file(&aside)),
+        // No hard links on this file system: moved back (replacing a file newer still,
+        // if one came in these microseconds; the part is then re-run).
+        Err(_) => drop(fs::rename(&aside, path)),
+    }
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ino(p: &Path) -> u64 {
+        fs::metadata(p).unwrap().ino()
+    }
+
+    /// A writer's file renamed over `path` (as a part's files are written).
+    fn replace(path: &Path, text: &str) {
+        let tmp = crate::io::atomic::temp_path(path);
+        fs::write(&tmp, text).unwrap();
+        fs::rename(&tmp, path).unwrap();
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut n: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        n.sort();
+        n
+    }
+
+    #[test]
+    fn only_the_file_seen_is_deleted_whenever_a_newer_one_arrives() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.passby_history.parquet");
+        // Still the file seen: deleted.
+        replace(&p, "seen");
+        assert!(remove_if_same(&p, ino(&p)));
+        assert!(names(dir.path()).is_empty());
+        // Replaced before the removal: the newer file stays, nothing else is left.
+        replace(&p, "seen");
+        let seen = ino(&p);
+        replace(&p, "newer");
+        assert!(!remove_if_same(&p, seen));
+        assert_eq!(fs::read_to_string(&p).unwrap(), "newer");
+        assert_eq!(names(dir.path()), vec!["x.passby_history.parquet"]);
+        // The newer file arrives while the one seen is being removed (the race a check by
+        // name then an unlink by name loses): it stays.
+        let seen = ino(&p);
+        assert!(remove_if_same_with(&p, seen, || replace(&p, "newest")));
+        assert_eq!(fs::read_to_string(&p).unwrap(), "newest");
+        assert_eq!(names(dir.path()), vec!["x.passby_history.parquet"]);
+        // Replaced before, and a still newer one arrives meanwhile: the newest stays.
+        let seen = ino(&p);
+        replace(&p, "second");
+        assert!(!remove_if_same_with(&p, seen, || replace(&p, "third")));
+        assert_eq!(fs::read_to_string(&p).unwrap(), "third");
+        assert_eq!(names(dir.path()), vec!["x.passby_history.parquet"]);
+        // Gone already.
+        fs::remove_file(&p).unwrap();
+        assert!(!remove_if_same(&p, seen));
+    }
 }
