@@ -4,7 +4,8 @@
 //! parameters, the moving Green's function, the time loop, the summary, the noise stage
 //! ([`NoisePrep::job_noise`]: force spectrum, impact and rolling noise, the pass-by's band
 //! envelopes), the pass-by and its rows, the force rows — and the writing of its part
-//! (five Parquet files, fsynced). What the group shares (the stationary Green's set, the
+//! (five Parquet files, fsynced; and, as a run's worker does it, only encoded: a saver
+//! thread writes it). What the group shares (the stationary Green's set, the
 //! noise stage's prep) is obtained once, outside the measurement, as the engine does.
 //!
 //! Beside it, the parts of a job, and the band envelopes against the code they replaced
@@ -134,6 +135,15 @@ fn whole_job(c: &mut Criterion) {
             black_box(rows.force.len())
         })
     });
+    // What a worker of a run spends on a job: the part is encoded there and written by
+    // a saver thread (src/engine/schedule.rs), so the fsyncs are not the worker's.
+    g.bench_function("whole job, part encoded (a worker's share)", |b| {
+        b.iter(|| {
+            let (rows, _) = job(&study, &sg, &prep);
+            let part = store::encode_job_part(&rows.row, &rows.force, &rows.spectra, &rows.passby);
+            black_box(part.unwrap().job_id().len())
+        })
+    });
     let params = JobParams::resolve(&study, "bench").unwrap();
     g.bench_function("moving Green's function", |b| {
         b.iter(|| black_box(params.moving_green(&sg).n_lags))
@@ -168,6 +178,12 @@ fn whole_job(c: &mut Criterion) {
         })
     });
     g.bench_function("part written", |b| b.iter(|| write_part(&out, &rows)));
+    g.bench_function("part encoded", |b| {
+        b.iter(|| {
+            let part = store::encode_job_part(&rows.row, &rows.force, &rows.spectra, &rows.passby);
+            black_box(part.unwrap().job_id().len())
+        })
+    });
     g.finish();
 }
 

@@ -72,7 +72,8 @@ pub fn listen_input(dir: &Path, job_id: &str, cache: &Cache) -> Result<ListenInp
     let train = f.train.resolve(&origin)?;
     let settings = GreenSettings::from_simulation(&f.simulation);
     let (green, _) = green::load_or_build(cache, &f.track, &settings, &loaded.dir, &origin)?;
-    let a = artifacts::obtain_rest(&loaded, cache, job, &|_| {})?.with(green);
+    let memo = crate::noise::memo::ResponseMemo::default();
+    let a = artifacts::obtain_rest(&loaded, cache, job, &memo, &|_| {})?.with(green);
     if !a.noise.radiates() {
         return Err(Error::input(
             &origin,

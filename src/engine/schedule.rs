@@ -53,6 +53,7 @@ use super::job::{panic_message, run_job};
 use super::progress::Progress;
 use crate::cache::{Cache, CacheKey};
 use crate::green::{self, GreenSettings, StationaryGreen, CACHE_KIND, GREEN_FORMAT_VERSION};
+use crate::noise::memo::ResponseMemo;
 use crate::pipeline::artifacts::{self, Artifacts, GreenShare};
 use crate::study::{Job, LoadedStudy};
 use crate::{store, Error};
@@ -141,6 +142,8 @@ pub(crate) struct Scheduler<'a> {
     max_open: usize,
     /// Whether the first group has obtained its artefacts (and opened the others).
     primed: std::sync::atomic::AtomicBool,
+    /// The track responses of the noise stages, shared by the groups.
+    responses: ResponseMemo,
     /// The queue of the threads that write the parts ([`Scheduler::run`]).
     saver: std::sync::OnceLock<Sender<Option<Finished<'a>>>>,
 }
@@ -191,6 +194,7 @@ impl<'a> Scheduler<'a> {
             held: Mutex::default(),
             max_open: 1,
             primed: std::sync::atomic::AtomicBool::new(false),
+            responses: ResponseMemo::default(),
             saver: std::sync::OnceLock::new(),
         }
     }
@@ -341,7 +345,7 @@ impl<'a> Scheduler<'a> {
                         let mut lines = lines.lock().unwrap_or_else(|e| e.into_inner());
                         lines.push(line.to_owned());
                     };
-                    artifacts::obtain_rest(self.loaded, self.cache, job, &report)
+                    artifacts::obtain_rest(self.loaded, self.cache, job, &self.responses, &report)
                 },
             );
             let green = green?;

@@ -48,9 +48,9 @@
 //! The rows of `spectra.parquet` and the rolling-noise table are built in
 //! [`super::rows`].
 
-use super::decay::TrackResponse;
 use super::impact::{impact_noise, ImpactInputs, ImpactNoise};
 use super::iso3095::RoughnessSpectrum;
+use super::memo::ResponseMemo;
 use super::propagation::P_REF;
 use super::rolling::{rolling_noise_from_transfer, RollingNoise, RollingTransfer};
 use super::roughness::{dynamic_force_spectrum, equivalent_roughness, roughness_band_levels_db};
@@ -284,10 +284,13 @@ impl NoisePrep {
             study.crossing.transition_x_m,
             study_dir,
             origin,
+            &ResponseMemo::default(),
         )
     }
 
-    /// As [`Self::new`] with the impact position x_t (m from the TCP) given.
+    /// As [`Self::new`] with the impact position x_t (m from the TCP) given, the track's
+    /// responses taken from (or added to) `memo`, which a run shares between its groups
+    /// ([`super::memo`]).
     pub fn at_transition(
         study: &StudyFile,
         track: &TrackModel,
@@ -295,6 +298,7 @@ impl NoisePrep {
         transition_x_m: f64,
         study_dir: &Path,
         origin: &str,
+        memo: &ResponseMemo,
     ) -> Result<Self> {
         let setup = study.noise.setup(origin)?;
         let roughness = study
@@ -336,7 +340,7 @@ impl NoisePrep {
                     ));
                 }
                 let (source, transfer) =
-                    fe_sources(study, fe, transition_x_m, wheel, k_hertz, &setup)?;
+                    fe_sources(study, fe, transition_x_m, wheel, k_hertz, &setup, memo)?;
                 (Rail::Fe(source), Some(transfer))
             }
         };
@@ -557,6 +561,7 @@ fn fe_sources(
     wheel: &WheelDynamics,
     k_hertz: f64,
     setup: &NoiseSetup,
+    memo: &ResponseMemo,
 ) -> Result<(TrackSource, RollingTransfer)> {
     let cfg = &study.track;
     let built;
@@ -573,16 +578,17 @@ fn fe_sources(
     };
     let sleeper = &nominal.supports[nominal.supports.len() / 2];
     let l = nominal.spacing;
-    let jobs: Vec<(&FeTrack, f64)> = vec![
-        (fe, x_t),
-        (nominal, sleeper.x),
-        (nominal, sleeper.x + 0.25 * l),
-        (nominal, sleeper.x + 0.5 * l),
+    let (fe_print, nominal_print) = (fe.fingerprint(), nominal.fingerprint());
+    let jobs: Vec<(&FeTrack, &str, f64)> = vec![
+        (fe, &fe_print, x_t),
+        (nominal, &nominal_print, sleeper.x),
+        (nominal, &nominal_print, sleeper.x + 0.25 * l),
+        (nominal, &nominal_print, sleeper.x + 0.5 * l),
     ];
     let sources = jobs
         .par_iter()
-        .map(|(t, x)| {
-            TrackResponse::for_bands(t, *x, &setup.bands, setup.track_points_per_band)
+        .map(|(t, print, x)| {
+            memo.for_bands(t, print, *x, &setup.bands, setup.track_points_per_band)
                 .map(|r| TrackSource::new(&r, setup))
         })
         .collect::<Result<Vec<_>>>()?;

@@ -39,6 +39,7 @@ pub mod decay;
 pub mod impact;
 pub mod iso3095;
 pub mod job;
+pub mod memo;
 pub mod passby;
 pub mod propagation;
 pub mod radiation;

@@ -7,7 +7,7 @@
 //! | flexible wheel's modes | `wheel = "flexible"` | `wheel` | wheel section + modal settings |
 //! | 3-D crossing: surfaces designed for the dip angle, rigid-touch heights at 1 mm, dip estimate | `crossing.kind` generic or measured | `crossing` | `[crossing]`, wheel profile, radius, lateral shift |
 //! | NORM contact table F_i(x, δ_i) | `contact = "norm"` (not per step) | `contact` | surfaces + wheel profile + contact settings |
-//! | noise stage's speed-independent part ([`crate::noise::NoisePrep`]: track source at the transition, rolling-noise transfer) | always | (in memory, ≈ 0.2 s) | track, wheel, transition, `[noise]` |
+//! | noise stage's speed-independent part ([`crate::noise::NoisePrep`]: track source at the transition, rolling-noise transfer) | always | (in memory, ≈ 0.2 s; the track's responses kept for the run: [`crate::noise::memo`]) | track, wheel, transition, `[noise]` |
 //!
 //! Groups are jobs whose resolved files agree on everything but the per-job fields (speed,
 //! move; the dip angle and 1-D crossing too when the crossing is `profile-1d`, which is
@@ -21,6 +21,7 @@ use std::sync::{Arc, Mutex, Weak};
 use crate::cache::Cache;
 use crate::contact::ContactTable;
 use crate::green::StationaryGreen;
+use crate::noise::memo::ResponseMemo;
 use crate::noise::NoisePrep;
 use crate::pipeline::JobCrossing;
 use crate::study::ContactModel;
@@ -111,6 +112,7 @@ pub(crate) fn obtain_rest(
     loaded: &LoadedStudy,
     cache: &Cache,
     job: &Job,
+    responses: &ResponseMemo,
     report: &dyn Fn(&str),
 ) -> crate::Result<Rest> {
     let f = &job.file;
@@ -174,8 +176,15 @@ pub(crate) fn obtain_rest(
     let transition_x = crossing
         .as_ref()
         .map_or(f.crossing.transition_x_m, |c| c.transition_x(f));
-    let noise =
-        NoisePrep::at_transition(f, &track, &noise_wheel, transition_x, &loaded.dir, &origin)?;
+    let noise = NoisePrep::at_transition(
+        f,
+        &track,
+        &noise_wheel,
+        transition_x,
+        &loaded.dir,
+        &origin,
+        responses,
+    )?;
     if !noise.radiates() {
         report("noise: the lumped track has no radiation model: contact-force and equivalent-roughness spectra only, no dB(A)");
     }

@@ -21,6 +21,13 @@ pub struct BandMatrix<T> {
     ab: Vec<T>,
 }
 
+impl<T> BandMatrix<T> {
+    /// The stored band (LAPACK layout, the fill-in rows included), e.g. to hash it.
+    pub fn entries(&self) -> &[T] {
+        &self.ab
+    }
+}
+
 impl<T: Copy + Default + std::ops::AddAssign> BandMatrix<T> {
     /// A zero matrix with room for the LU fill-in.
     pub fn zeros(n: usize, kl: usize, ku: usize) -> Self {

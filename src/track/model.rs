@@ -136,6 +136,43 @@ impl TrackModel {
 }
 
 impl FeTrack {
+    /// A fingerprint of everything the track's dynamics depend on (node positions, degrees
+    /// of freedom, supports, sections, the mass, damping and stiffness matrices, every
+    /// number by its bits): equal for equal tracks, different otherwise. For in-process
+    /// memos only, not stored.
+    pub fn fingerprint(&self) -> String {
+        let mut h = blake3::Hasher::new();
+        let mut f = |v: f64| {
+            h.update(&v.to_bits().to_le_bytes());
+        };
+        for &x in self.nodes_x.iter().chain(&self.element_factor) {
+            f(x);
+        }
+        for s in &self.supports {
+            for v in [s.x, s.mass, s.pad_k, s.pad_c, s.ballast_k, s.ballast_c] {
+                f(v);
+            }
+            f(s.number as f64);
+            f(s.node as f64);
+            f(s.dof as f64);
+        }
+        for v in [self.element_length, self.spacing, self.nominal_mass_per_m] {
+            f(v);
+        }
+        for d in self.w_dof.iter().chain(&self.theta_dof) {
+            f(d.map_or(-1.0, |d| d as f64));
+        }
+        for m in [&self.k, &self.c, &self.m] {
+            for v in [m.n, m.kl, m.ku] {
+                f(v as f64);
+            }
+            for &v in m.entries() {
+                f(v);
+            }
+        }
+        h.finalize().to_hex().to_string()
+    }
+
     /// Assembles K, C and M.
     pub fn build(cfg: &TrackConfig, shape: &SectionShape) -> Result<Self> {
         let spacing = cfg.sleeper_spacing_m;
