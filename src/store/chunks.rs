@@ -3,9 +3,11 @@
 //! from the previous table, to the new table without decoding or encoding them again.
 //!
 //! A part is written with the same writer properties and the same Parquet schema as the
-//! table, one row group per job ([`super::parquet_io`]), so its chunks are exactly what
-//! encoding its rows again would give: copying them is the decode-and-encode pass without
-//! its cost (zstd and the dictionary attempts were most of a consolidation's time). A
+//! table, one row group per job ([`super::parquet_io`]), so its chunks hold the job's rows
+//! encoded as the table's own would be (codec, encodings, statistics): copying them does
+//! what decoding and encoding again did, without its cost (zstd and the dictionary
+//! attempts were most of a consolidation's time; the pages may split the rows elsewhere,
+//! the values are the same). A
 //! source whose Parquet schema differs from the table's is refused before anything is
 //! copied ([`Encoded::check_schema`]), like a part that cannot be read.
 
