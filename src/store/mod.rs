@@ -14,7 +14,7 @@
 //!   ([`completed_jobs`]); [`consolidate()`] merges them into the three tables and deletes them.
 //!
 //! Every file is written to a temporary name, fsynced and renamed ([`atomic`]): a reader
-//! never sees half a file and a SIGKILL at any moment loses no completed job.
+//! never sees half a file and a SIGKILL at any moment loses no completed (written) job.
 //! Memory stays bounded by one job: parts are written per job and consolidation streams
 //! the force and spectra rows job by job. [`write_table`] / [`write_csv`] ([`export`])
 //! write the subcommands' small tables.

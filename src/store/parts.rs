@@ -5,7 +5,7 @@
 //! `<job_id>.passby_history.parquet` and, last, `<job_id>.runs.parquet` (one row). Each is written to a temporary name, fsynced and renamed, and the folder is
 //! fsynced between the data files and the runs file. The runs file is the commit marker: a
 //! job counts as complete only when all five files are there and readable, so a SIGKILL
-//! at any moment loses no completed job and leaves no half-written visible file (at worst
+//! at any moment loses no completed (written) job and leaves no half-written visible file (at worst
 //! hidden temporary files, or data files without their runs file: an *incomplete* part,
 //! which is re-run; so is a part of an older version with only the first three files).
 //! Rewriting a job first removes its runs file, so an old status never pairs with new data.
