@@ -16,13 +16,13 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use railimpact::cache::Cache;
-use railimpact::engine::force_rows;
+use railimpact::engine::{force_rows, job_row, record_summary};
 use railimpact::green::{self, GreenSettings};
 use railimpact::interaction::{simulate, RunSummary, SimulationResult};
 use railimpact::noise::passby::{self, STEP_S};
 use railimpact::noise::{job_wheel, spectra_rows, NoisePrep};
 use railimpact::pipeline::{JobCrossing, JobParams};
-use railimpact::store::{self, ForceRows, JobStatus, PassByRows, RunRow, SpectrumRow};
+use railimpact::store::{self, ForceRows, PassByRows, RunRow, SpectrumRow};
 use railimpact::study::{CrossingKind, StudyFile};
 use railimpact::track::TrackModel;
 use std::hint::black_box;
@@ -38,32 +38,11 @@ struct Rows {
 }
 
 fn run_row(study: &StudyFile, s: &RunSummary, impact: f64, rolling: f64) -> RunRow {
-    let f = study;
-    RunRow {
-        job_id: "bench0000000000".into(),
-        study: "bench".into(),
-        speed_kmh: f.vehicle.speed_kmh,
-        dip_angle_mrad: f.crossing.dip_angle_mrad,
-        r#move: f.vehicle.r#move.as_str().to_owned(),
-        wheel: f.vehicle.wheel.as_str().to_owned(),
-        contact: f.contact.model.as_str().to_owned(),
-        static_load_n: f.vehicle.static_load_kn * 1e3,
-        peak_force_n: Some(s.peak_force_n),
-        peak_force_ratio: Some(s.peak_force_ratio),
-        min_force_n: Some(s.min_force_n),
-        loss_of_contact: Some(s.loss_of_contact),
-        loss_of_contact_s: Some(s.loss_of_contact_s),
-        peak_position_m: Some(s.peak_position_m),
-        impact_noise_dba: Some(impact),
-        rolling_noise_dba: Some(rolling),
-        status: JobStatus::Ok,
-        error: None,
-        elapsed_s: 0.1,
-        model_version: railimpact::MODEL_VERSION.to_owned(),
-        warnings: String::new(),
-        effective_dip_angle_mrad: None,
-        extra: Vec::new(),
-    }
+    let mut row = job_row(study, "bench0000000000", "bench", 0.1);
+    record_summary(&mut row, s);
+    row.impact_noise_dba = Some(impact);
+    row.rolling_noise_dba = Some(rolling);
+    row
 }
 
 /// The physics of one job (the stages of `engine::job::simulate_job`).

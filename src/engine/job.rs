@@ -63,16 +63,12 @@ pub(crate) fn run_job(
         Err(e) => Err(format!("shared inputs of the job: {e}")),
     };
     let elapsed_s = started.elapsed().as_secs_f64();
-    let mut row = base_row(loaded, job, elapsed_s);
+    let mut row = job_row(&job.file, &job.id, &loaded.file.study.name, elapsed_s);
+    row.extra = extra_values(job);
     match result {
         Ok(p) => {
             let s = &p.summary;
-            row.peak_force_n = Some(s.peak_force_n);
-            row.peak_force_ratio = Some(s.peak_force_ratio);
-            row.min_force_n = Some(s.min_force_n);
-            row.loss_of_contact = Some(s.loss_of_contact);
-            row.loss_of_contact_s = Some(s.loss_of_contact_s);
-            row.peak_position_m = Some(s.peak_position_m);
+            record_summary(&mut row, s);
             row.impact_noise_dba = p.impact_dba;
             row.rolling_noise_dba = p.rolling_dba;
             row.effective_dip_angle_mrad = p.effective_dip_mrad;
@@ -189,12 +185,12 @@ pub(super) fn simulate_job(
     })
 }
 
-/// The row of a job before its results: identity, parameters, status ok.
-fn base_row(loaded: &LoadedStudy, job: &Job, elapsed_s: f64) -> RunRow {
-    let f = &job.file;
+/// The runs row of job `job_id` of study `study` with file `f` before its results:
+/// identity, parameters, status ok, no extra columns.
+pub fn job_row(f: &crate::study::StudyFile, job_id: &str, study: &str, elapsed_s: f64) -> RunRow {
     RunRow {
-        job_id: job.id.clone(),
-        study: loaded.file.study.name.clone(),
+        job_id: job_id.to_owned(),
+        study: study.to_owned(),
         speed_kmh: f.vehicle.speed_kmh,
         dip_angle_mrad: f.crossing.dip_angle_mrad,
         r#move: f.vehicle.r#move.as_str().to_owned(),
@@ -215,8 +211,18 @@ fn base_row(loaded: &LoadedStudy, job: &Job, elapsed_s: f64) -> RunRow {
         model_version: crate::MODEL_VERSION.to_owned(),
         warnings: String::new(),
         effective_dip_angle_mrad: None,
-        extra: extra_values(job),
+        extra: Vec::new(),
     }
+}
+
+/// The time loop's summary `s` into the runs row.
+pub fn record_summary(row: &mut RunRow, s: &RunSummary) {
+    row.peak_force_n = Some(s.peak_force_n);
+    row.peak_force_ratio = Some(s.peak_force_ratio);
+    row.min_force_n = Some(s.min_force_n);
+    row.loss_of_contact = Some(s.loss_of_contact);
+    row.loss_of_contact_s = Some(s.loss_of_contact_s);
+    row.peak_position_m = Some(s.peak_position_m);
 }
 
 /// Peak force ratios above this are outside the model's physics.

@@ -52,7 +52,7 @@ pub mod slurm;
 pub mod status;
 mod threads;
 
-pub use job::force_rows;
+pub use job::{force_rows, job_row, record_summary};
 
 pub use collect::consolidate_results;
 pub use estimate::{Estimate, Limits, MemoryLimit};

@@ -131,9 +131,27 @@ pub fn sync_dir(dir: &Path) {
 }
 
 /// Writes `path` atomically: `write` fills a fresh temporary file and hands it back, which
-/// is then fsynced and renamed over `path`. On any error the temporary file is removed
-/// and `path` is untouched. The parent folder must exist.
+/// is then fsynced and renamed over `path`, and the folder fsynced. On any error the
+/// temporary file is removed and `path` is untouched. The parent folder must exist.
 pub fn write_atomic(path: &Path, write: impl FnOnce(File) -> Result<File>) -> Result<()> {
+    replace_atomic(path, Some("atomic.write"), write)?;
+    if let Some(parent) = path.parent() {
+        sync_dir(if parent.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            parent
+        });
+    }
+    Ok(())
+}
+
+/// [`write_atomic`] without the folder's fsync (a caller writing several files fsyncs the
+/// folder once), with the fault point `fault` (if any) between the write and the fsync.
+pub fn replace_atomic(
+    path: &Path,
+    fault: Option<&str>,
+    write: impl FnOnce(File) -> Result<File>,
+) -> Result<()> {
     let tmp = temp_path(path);
     let result = (|| {
         let file = OpenOptions::new()
@@ -142,19 +160,15 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(File) -> Result<File>) -> Re
             .open(&tmp)
             .map_err(|e| Error::io(path, e))?;
         let file = write(file)?;
-        crate::fault::point("atomic.write").map_err(|e| Error::io(path, e))?;
+        if let Some(point) = fault {
+            crate::fault::point(point).map_err(|e| Error::io(path, e))?;
+        }
         file.sync_all().map_err(|e| Error::io(path, e))?;
         drop(file);
         fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
     })();
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
-    } else if let Some(parent) = path.parent() {
-        sync_dir(if parent.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            parent
-        });
     }
     result
 }

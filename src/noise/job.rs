@@ -448,12 +448,22 @@ impl NoisePrep {
         result: &SimulationResult,
         hertz_stiffness_n_per_m: f64,
     ) -> Result<ImpactNoise> {
+        let force = self.radiating_force_spectrum(result, hertz_stiffness_n_per_m)?;
+        self.impact_of_spectrum(&force, hertz_stiffness_n_per_m)
+    }
+
+    /// The record's force spectrum, once k_H is checked and the track is known to radiate
+    /// (what [`Self::impact`] and [`Self::job_noise`] begin with).
+    fn radiating_force_spectrum(
+        &self,
+        result: &SimulationResult,
+        hertz_stiffness_n_per_m: f64,
+    ) -> Result<Spectrum> {
         check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
         if !self.radiates() {
             return Err(self.not_radiating());
         }
-        let force = self.force_spectrum(result)?;
-        self.impact_of_spectrum(&force, hertz_stiffness_n_per_m)
+        self.force_spectrum(result)
     }
 
     /// As [`Self::impact`] from the record's force spectrum ([`Self::force_spectrum`]),
@@ -515,11 +525,7 @@ impl NoisePrep {
         hertz_stiffness_n_per_m: f64,
         speed_m_s: f64,
     ) -> Result<JobNoise> {
-        check_hertz(hertz_stiffness_n_per_m, &self.origin)?;
-        if !self.radiates() {
-            return Err(self.not_radiating());
-        }
-        let force = self.force_spectrum(result)?;
+        let force = self.radiating_force_spectrum(result, hertz_stiffness_n_per_m)?;
         let impact = self.impact_of_spectrum(&force, hertz_stiffness_n_per_m)?;
         let rolling = self.rolling(speed_m_s)?;
         let source = super::passby::source_of_spectrum(self, &force, result, &impact, &rolling)?;

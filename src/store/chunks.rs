@@ -19,6 +19,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::column::writer::ColumnCloseResult;
 use parquet::file::metadata::{PageIndexPolicy, ParquetMetaData, ParquetMetaDataReader};
 use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::types::SchemaDescriptor;
 
 use super::parquet_io::{create_temp, properties, seal, Pending};
 use crate::{Error, Result};
@@ -67,13 +68,10 @@ impl Encoded {
         (0..self.meta.num_row_groups()).collect()
     }
 
-    /// Err unless the file's Parquet schema is the one `schema` is written with (column
+    /// Err unless the file's Parquet schema is `expected` ([`parquet_schema`]: column
     /// paths, physical and logical types, repetition), and every column chunk lies within
     /// the file (a part cut short after its footer was read is not copied).
-    pub fn check_schema(&self, schema: &SchemaRef) -> Result<()> {
-        let expected = parquet::arrow::ArrowSchemaConverter::new()
-            .convert(schema)
-            .map_err(|e| err(&self.path, e))?;
+    pub fn check_schema(&self, expected: &SchemaDescriptor) -> Result<()> {
         let actual = self.meta.file_metadata().schema_descr();
         if actual.root_schema() != expected.root_schema() {
             return Err(err(
@@ -98,6 +96,14 @@ impl Encoded {
         }
         Ok(())
     }
+}
+
+/// The Parquet schema a table of Arrow schema `schema` is written with (what
+/// [`Encoded::check_schema`] compares with; computed once per table, not per part).
+pub fn parquet_schema(schema: &SchemaRef) -> Result<SchemaDescriptor> {
+    parquet::arrow::ArrowSchemaConverter::new()
+        .convert(schema)
+        .map_err(|e| Error::Store(format!("the Parquet schema of a table: {e}")))
 }
 
 /// A Parquet table written to a temporary name beside its final path from row groups
@@ -218,7 +224,8 @@ mod tests {
         let batches = [batch(0, 3000), batch(1, 5), batch(2, 40_000)];
         write_file(&src_path, schema(), &batches).unwrap();
         let src = Encoded::open(&src_path).unwrap();
-        src.check_schema(&schema()).unwrap();
+        src.check_schema(&parquet_schema(&schema()).unwrap())
+            .unwrap();
         let mut w = CopyWriter::create(&out, schema()).unwrap();
         assert_eq!(w.copy(&src, &[2, 0]).unwrap(), 43_000);
         assert_eq!(w.copy(&src, &[]).unwrap(), 0);
@@ -282,7 +289,10 @@ mod tests {
             .unwrap();
         write_file(&path, other, &[b]).unwrap();
         let e = Encoded::open(&path).unwrap();
-        let why = e.check_schema(&schema()).unwrap_err().to_string();
+        let why = e
+            .check_schema(&parquet_schema(&schema()).unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(
             why.contains("other.parquet") && why.contains("schema"),
             "{why}"

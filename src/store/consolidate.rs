@@ -50,7 +50,7 @@ use std::path::Path;
 use arrow_schema::SchemaRef;
 use rayon::prelude::*;
 
-use super::chunks::{CopyWriter, Encoded};
+use super::chunks::{parquet_schema, CopyWriter, Encoded};
 use super::encode::runs_batch;
 use super::parquet_io::{row_group_jobs_of, StreamWriter};
 use super::parts::{
@@ -63,6 +63,7 @@ use super::schema::{force_schema, runs_schema, spectra_schema, ExtraColumn, Valu
 use crate::io::atomic::{remove_stale_temps, sync_dir};
 use crate::io::lock::FileLock;
 use crate::{Error, Result};
+use parquet::schema::types::SchemaDescriptor;
 
 /// The consolidated files of [`DATA_TABLES`], in that order.
 const DATA_FILES: [&str; 4] = [FORCE_FILE, SPECTRA_FILE, PASSBY_FILE, PASSBY_HISTORY_FILE];
@@ -123,8 +124,8 @@ struct OldTable {
 }
 
 impl OldTable {
-    /// The table at `path` (None: there is none).
-    fn open(path: &Path, schema: &SchemaRef) -> Result<Option<Self>> {
+    /// The table at `path` (None: there is none), to be checked against `schema`.
+    fn open(path: &Path, schema: &SchemaDescriptor) -> Result<Option<Self>> {
         if !path.exists() {
             return Ok(None);
         }
@@ -170,7 +171,7 @@ fn load_job<'a>(
     id: &str,
     source: &Source,
     old: &'a [Option<OldTable>; 4],
-    schemas: &[SchemaRef; 4],
+    schemas: &[SchemaDescriptor; 4],
 ) -> Result<JobData<'a>> {
     let mut out: JobData<'a> = Default::default();
     for (k, table) in DATA_TABLES.iter().enumerate() {
@@ -368,7 +369,9 @@ pub fn consolidate_locked(
         .collect();
     let paths = DATA_FILES.map(|f| dir.join(f));
     let schemas = data_schemas();
-    let [a, b, c, d] = [0, 1, 2, 3].map(|k| OldTable::open(&paths[k], &schemas[k]));
+    let [a, b, c, d] = schemas.each_ref().map(parquet_schema);
+    let descriptors = [a?, b?, c?, d?];
+    let [a, b, c, d] = [0, 1, 2, 3].map(|k| OldTable::open(&paths[k], &descriptors[k]));
     let old: [Option<OldTable>; 4] = [a?, b?, c?, d?];
 
     // Final order: study order first (deduplicated), then the rest sorted by id.
@@ -409,10 +412,10 @@ pub fn consolidate_locked(
                 let part = scan
                     .complete
                     .get(id)
-                    .map(|_| load_job(dir, id, &Source::Part, &old, &schemas));
+                    .map(|_| load_job(dir, id, &Source::Part, &old, &descriptors));
                 let need_existing = !matches!(part, Some(Ok(_))) && existing.contains_key(id);
                 let earlier =
-                    need_existing.then(|| load_job(dir, id, &Source::Existing, &old, &schemas));
+                    need_existing.then(|| load_job(dir, id, &Source::Existing, &old, &descriptors));
                 (part, earlier)
             })
             .collect()

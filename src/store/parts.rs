@@ -155,29 +155,17 @@ impl EncodedPart {
 }
 
 /// Writes `bytes` to a temporary name beside `path`, fsyncs it and renames it over `path`
-/// (the caller fsyncs the folder); on error the temporary file is removed.
+/// (the caller fsyncs the folder); on error the temporary file is removed. The fault point
+/// of a Parquet file half written sits in the middle of the file.
 fn write_bytes_durably(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
-    let tmp = crate::io::atomic::temp_path(path);
-    let result = (|| -> Result<()> {
-        let mut file = fs::File::options()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-            .map_err(|e| Error::io(path, e))?;
-        // Half of the file, then the fault point of a Parquet file half written.
+    crate::io::atomic::replace_atomic(path, None, |mut file| {
         let (head, tail) = bytes.split_at(bytes.len() / 2);
         file.write_all(head).map_err(|e| Error::io(path, e))?;
         crate::fault::point("parquet.write").map_err(|e| Error::io(path, e))?;
         file.write_all(tail).map_err(|e| Error::io(path, e))?;
-        file.sync_all().map_err(|e| Error::io(path, e))?;
-        drop(file);
-        fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
+        Ok(file)
+    })
 }
 
 /// What is in `<dir>/parts/`.
